@@ -402,7 +402,11 @@ def run_ccx(workdir: Path, jobname: str, threads: int = 1, timeout: float = 600.
         # rusage of this child; includes the pre-exec (vfork) high-water mark of
         # this Python process, so small runs read too high
         rss_kb, rss_src = ru.ru_maxrss, "wait4 rusage"
+    # CPU time (user + system) of the child and its children (ccx under /usr/bin/time)
+    cpu = ru.ru_utime + ru.ru_stime
+    cpus = [int(v) for v in re.findall(r"Using up to (\d+) cpu\(s\) for spooles", text)]
     return {"wall_seconds": wall, "peak_rss_mb": rss_kb / 1024.0, "rss_source": rss_src,
+            "cpu_seconds": cpu, "cpus_spooles": max(cpus) if cpus else None,
             "solver": solver, "equations": neq, "warnings": warnings}
 
 
@@ -582,9 +586,14 @@ def _workdir(base: Optional[Path], case: str, mesh_name: str) -> Path:
 
 def pagano_plate(stack="0/90/0", S: float = 4.0, n: int = 8, nz_per_ply: int = 2,
                  workdir: Optional[Path] = None, E2: float = 1.0e6, q0: float = 1.0,
-                 h: float = 1.0, threads: int = 1, keep: bool = True) -> dict:
+                 h: float = 1.0, threads: int = 1, keep: bool = True, full: bool = False) -> dict:
     """Pagano (1970) square plate a = b = S h, quarter model [0, a/2] x [0, b/2],
     n x n elements in the quarter, ``nz_per_ply`` layers per ply.
+
+    ``full=True`` meshes the whole plate [0, a] x [0, b] with 2n x 2n elements
+    (the same element size as the quarter model with n): hard simple support
+    on all four edges, no symmetry conditions (the domain lpm-dr solves, for
+    the speed comparison of tools/verify; 4x the unknowns of the quarter).
 
     BCs: x = 0 face: u_y = u_z = 0; y = 0 face: u_x = u_z = 0 (Pagano's hard
     simple support, applied at all nodes of the face, i.e. through the whole
@@ -595,26 +604,35 @@ def pagano_plate(stack="0/90/0", S: float = 4.0, n: int = 8, nz_per_ply: int = 2
     angles = parse_stack(stack)
     a = b = S * h
     mat = pagano_material(E2)
-    mesh = BrickMesh(a / 2, b / 2, n, n, _ply_bounds(angles, h), nz_per_ply)
+    ne = 2 * n if full else n  # elements per side of the meshed domain
+    mesh = BrickMesh(a if full else a / 2, b if full else b / 2, ne, ne, _ply_bounds(angles, h), nz_per_ply)
     case = f"pagano_{stack_name(angles).replace('/', '-')}_S{S:g}"
-    mname = f"n{n}_z{nz_per_ply}"
+    mname = f"n{n}_z{nz_per_ply}" + ("_full" if full else "")
     wd = _workdir(workdir, case, mname)
     I, J, K = mesh.nid.shape
-    deck = Deck(f"Pagano plate [{stack_name(angles)}] S={S:g} quarter model, {mname}")
+    deck = Deck(f"Pagano plate [{stack_name(angles)}] S={S:g} {'full' if full else 'quarter'} model, {mname}")
     write_mesh_and_sections(deck, mesh, mat, angles)
     deck.nset("NX0", mesh.nodes_where(i=0))
     deck.nset("NY0", mesh.nodes_where(j=0))
     deck.nset("NXS", mesh.nodes_where(i=I - 1))
     deck.nset("NYS", mesh.nodes_where(j=J - 1))
-    deck.nset("NCEN", mesh.nodes_where(i=I - 1, j=J - 1))
-    ecen = mesh.element_column(n - 1, n - 1)
+    ic, jc = (I - 1) // 2 if full else I - 1, (J - 1) // 2 if full else J - 1  # node lattice index of the centre
+    deck.nset("NCEN", mesh.nodes_where(i=ic, j=jc))
+    ecen = mesh.element_column(n - 1, n - 1)  # its corner (xi = eta = 1) is the centre in both models
     eedge = mesh.element_column(0, n - 1)
     deck.elset("ECEN", ecen)
     deck.elset("EEDGE", eedge)
-    deck.add("*BOUNDARY\n" + "\n".join([boundary_lines("NX0", [2, 3]), boundary_lines("NY0", [1, 3]),
-                                        boundary_lines("NXS", [1]), boundary_lines("NYS", [2])]))
+    if full:  # hard simple support on all four edges
+        bc = [boundary_lines("NX0", [2, 3]), boundary_lines("NXS", [2, 3]), boundary_lines("NY0", [1, 3]),
+              boundary_lines("NYS", [1, 3])]
+    else:
+        bc = [boundary_lines("NX0", [2, 3]), boundary_lines("NY0", [1, 3]), boundary_lines("NXS", [1]),
+              boundary_lines("NYS", [2])]
+    deck.add("*BOUNDARY\n" + "\n".join(bc))
     F = consistent_top_load(mesh, lambda X, Y: q0 * np.sin(math.pi * X / a) * np.sin(math.pi * Y / b))
     wfixed = np.union1d(mesh.nodes_where(i=0), mesh.nodes_where(j=0))
+    if full:
+        wfixed = np.union1d(wfixed, np.union1d(mesh.nodes_where(i=I - 1), mesh.nodes_where(j=J - 1)))
     deck.add("*STEP\n*STATIC\n*CLOAD\n" + cload_lines(F, skip=wfixed))
     deck.add("*NODE PRINT, NSET=NCEN\nU\n*EL PRINT, ELSET=ECEN, GLOBAL=YES\nS\n*EL PRINT, ELSET=EEDGE, GLOBAL=YES\nS\n*END STEP")
     job = "plate"
@@ -639,12 +657,13 @@ def pagano_plate(stack="0/90/0", S: float = 4.0, n: int = 8, nz_per_ply: int = 2
     fit_sx = ply_fit(mesh, res["stress"]["ECEN"], *cen, "sx")
     fit_txz = ply_fit(mesh, res["stress"]["EEDGE"], *edge, "txz")
     out = {
-        "problem": "pagano", "stack": stack_name(angles), "S": S, "mesh": mname,
+        "problem": "pagano", "stack": stack_name(angles), "S": S, "mesh": mname, "full": full,
         "n_inplane_quarter": n, "nz_per_ply": nz_per_ply, "elements": mesh.nelem,
         "nodes": mesh.nnodes, "dofs": mesh.dofs, "equations": run["equations"],
         "wall_seconds": run["wall_seconds"], "peak_rss_mb": run["peak_rss_mb"], "rss_source": run["rss_source"],
+        "cpu_seconds": run["cpu_seconds"], "cpus_spooles": run["cpus_spooles"],
         "solver": run["solver"], "warnings": run["warnings"],
-        "load_total": float(sum(F.values())), "load_total_exact": -q0 * a * b / math.pi ** 2,
+        "load_total": float(sum(F.values())), "load_total_exact": -q0 * a * b / math.pi ** 2 * (4.0 if full else 1.0),
         "w_bar": -w_mid * wnorm,
         "w_bar_top": -float(wc[-1]) * wnorm, "w_bar_bottom": -float(wc[0]) * wnorm,
         "sx_bar_top": profile_value_at(stress_cen, "sx", top) / (q0 * S ** 2),
@@ -730,6 +749,7 @@ def cylindrical_bending(stack="0/90/0", S: float = 4.0, nx: int = 16, nz_per_ply
         "nx_half": nx, "nz_per_ply": nz_per_ply, "elements": mesh.nelem,
         "nodes": mesh.nnodes, "dofs": mesh.dofs, "equations": run["equations"],
         "wall_seconds": run["wall_seconds"], "peak_rss_mb": run["peak_rss_mb"], "rss_source": run["rss_source"],
+        "cpu_seconds": run["cpu_seconds"], "cpus_spooles": run["cpus_spooles"],
         "solver": run["solver"], "warnings": run["warnings"],
         "load_total": float(sum(F.values())), "load_total_exact": -q0 * L / math.pi * wy,
         "w_bar": -w_mid * wnorm,
@@ -752,6 +772,26 @@ def cylindrical_bending(stack="0/90/0", S: float = 4.0, nx: int = 16, nz_per_ply
     if not keep:
         shutil.rmtree(wd, ignore_errors=True)
     return out
+
+
+def section_mean(mesh: BrickMesh, i: int, disp: dict, comp: int) -> float:
+    """Area mean of displacement component ``comp`` over the node-lattice plane x = xs[i] (i even,
+    i.e. element faces): the exact integral of the quadratic field, with the 8-node face weights
+    int N_a dA = -A/12 at the corners and A/3 at the mid-side nodes."""
+    if i % 2:
+        raise ValueError("section must lie on element faces")
+    tot, area = 0.0, 0.0
+    for ey in range(mesh.ny):
+        for ez in range(mesh.nz):
+            A = (mesh.ys[2 * ey + 2] - mesh.ys[2 * ey]) * (mesh.zs[2 * ez + 2] - mesh.zs[2 * ez])
+            for dj in (0, 1, 2):
+                for dk in (0, 1, 2):
+                    if dj == 1 and dk == 1:
+                        continue
+                    w = A / 3.0 if (dj == 1 or dk == 1) else -A / 12.0
+                    tot += w * disp[int(mesh.nid[i, 2 * ey + dj, 2 * ez + dk])][comp]
+            area += A
+    return tot / area
 
 
 # --------------------------------------------------------------------------
@@ -810,8 +850,16 @@ def tension_coupon(nx: int = 40, ny: int = 10, nz_per_ply: int = 1, quarter: boo
     emid = np.concatenate([mesh.eid[exm - 1, :, :].ravel(), mesh.eid[exm, :, :].ravel()])
     deck.elset("EMID", emid)
     deck.add("*BOUNDARY\n" + "\n".join(bcs))
+    # gauge sections at x = length/4 and 3 length/4 (element faces when nx % 4 == 0): their mean u_x
+    # gives the gauge strain away from the clamps, as the monitor layers of lpm-dr's coupon
+    gauge_i = [nx // 2, 3 * nx // 2] if nx % 4 == 0 else []
+    gauge_print = ""
+    for g_, gi in enumerate(gauge_i):
+        deck.nset(f"NG{g_ + 1}", mesh.nodes_where(i=gi))
+        gauge_print += f"*NODE PRINT, NSET=NG{g_ + 1}\nU\n"
     deck.add("*STEP\n*STATIC\n*NODE PRINT, NSET=NRIGHT, TOTALS=ONLY\nRF\n"
-             "*NODE PRINT, NSET=NLEFT, TOTALS=ONLY\nRF\n*EL PRINT, ELSET=EMID, GLOBAL=YES\nS\n*END STEP")
+             "*NODE PRINT, NSET=NLEFT, TOTALS=ONLY\nRF\n" + gauge_print +
+             "*EL PRINT, ELSET=EMID, GLOBAL=YES\nS\n*END STEP")
     job = "coupon"
     (wd / f"{job}.inp").write_text(deck.text())
     run = run_ccx(wd, job, threads=threads)
@@ -839,6 +887,13 @@ def tension_coupon(nx: int = 40, ny: int = 10, nz_per_ply: int = 1, quarter: boo
             ply_sum[p] = ply_sum[nply - 1 - p]
             ply_area[p] = ply_area[nply - 1 - p]
     ply_mean = ply_sum / ply_area
+    gauge = {}
+    if gauge_i:
+        ux = [section_mean(mesh, gi, res["disp"][f"NG{g_ + 1}"], 0) for g_, gi in enumerate(gauge_i)]
+        x1, x2 = mesh.xs[gauge_i[0]], mesh.xs[gauge_i[1]]
+        eps = (ux[1] - ux[0]) / (x2 - x1)
+        gauge = {"gauge_x": [float(x1), float(x2)], "gauge_ux": [float(v) for v in ux], "gauge_strain": float(eps),
+                 "E_gauge": float(F_right / (width * h) / eps)}
     mean0 = float(np.mean([ply_mean[p] for p in range(nply) if angles[p] % 180 == 0]))
     mean90 = float(np.mean([ply_mean[p] for p in range(nply) if angles[p] % 180 == 90]))
     out = {
@@ -846,11 +901,12 @@ def tension_coupon(nx: int = 40, ny: int = 10, nz_per_ply: int = 1, quarter: boo
         "nx": nx, "ny": ny, "nz_per_ply": nz_per_ply, "elements": mesh.nelem,
         "nodes": mesh.nnodes, "dofs": mesh.dofs, "equations": run["equations"],
         "wall_seconds": run["wall_seconds"], "peak_rss_mb": run["peak_rss_mb"], "rss_source": run["rss_source"],
+        "cpu_seconds": run["cpu_seconds"], "cpus_spooles": run["cpus_spooles"],
         "solver": run["solver"], "warnings": run["warnings"],
         "u_end": u_end, "reaction_right": F_right, "reaction_left": F_left,
         "stiffness": F_right / u_end,
         "sx_mean_0": mean0, "sx_mean_90": mean90,
-        "sx_mean_per_ply": [float(v) for v in ply_mean],
+        "sx_mean_per_ply": [float(v) for v in ply_mean], **gauge,
         "workdir": str(wd),
     }
     if not keep:
