@@ -30,7 +30,7 @@ std::size_t available_memory_bytes() {
 
 namespace {
 
-void check_cutouts(const io::Scene& scene) {
+void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
   const double L = scene.length, W = scene.width, tol = 1e-9 * std::max(L, W);
   for (std::size_t i = 0; i < scene.cutouts.size(); ++i) {
     const auto& c = scene.cutouts[i];
@@ -49,9 +49,22 @@ void check_cutouts(const io::Scene& scene) {
         if (std::hypot(o.center[0] - c.center[0], o.center[1] - c.center[1]) < o.radius + c.radius)
           throw InputError(where + ": the hole overlaps specimen.cutouts[" + std::to_string(k) + "]; merge them into one cut-out");
       }
-    } else {
+    } else if (c.kind == io::CutoutSpec::Kind::notch) {
       if (!inside(c.from)) throw InputError(where + ".from: the notch starts outside the specimen");
       if (!inside(c.to)) throw InputError(where + ".to: the notch ends outside the specimen");
+    } else {
+      if (!inside(c.from) || !inside(c.to))
+        throw InputError(where + ": the delamination rectangle from-to must lie on the specimen [0, length] x [0, width]");
+      // The plane must lie between two particle layers, or it would cut no bond cleanly.
+      const double h = grid.spacing(), thickness = scene.thickness();
+      const double layers = c.z / h;
+      if (!(c.z < thickness - 0.5 * h) || std::abs(layers - std::round(layers)) > 1e-6) {
+        std::ostringstream msg;
+        msg << where << ".z: expected a plane between two particle layers inside the laminate, i.e. a whole multiple of the "
+            << "particle spacing 2R = " << h << " strictly between 0 and the thickness " << thickness << " (e.g. a ply interface), got "
+            << c.z;
+        throw InputError(msg.str());
+      }
     }
   }
 }
@@ -63,7 +76,7 @@ Model build_model(const io::Scene& scene) {
   model.scene = scene;
   std::vector<lattice::PlyLayers> layers;
   model.grid = lattice::make_grid(scene, layers, model.warnings);
-  check_cutouts(scene);
+  check_cutouts(scene, model.grid);
 
   const std::size_t sites = static_cast<std::size_t>(model.grid.nx) * model.grid.ny * model.grid.nz;
   const std::size_t need = estimate_memory_bytes(sites), have = available_memory_bytes();

@@ -33,6 +33,16 @@ bool crosses(const double p[2], const double q[2], const std::array<double, 2>& 
   return t > eps && t < 1.0 - eps && u >= -eps && u <= 1.0 + eps;
 }
 
+// Does the segment p→q cross the plane z = c.z at a point inside the delamination rectangle?
+// The plane lies between particle layers, so a bond either crosses it or lies wholly on one side.
+bool crosses_delamination(const double p[3], const double q[3], const io::CutoutSpec& c) {
+  if ((p[2] - c.z) * (q[2] - c.z) >= 0) return false;
+  const double t = (c.z - p[2]) / (q[2] - p[2]);
+  const double x = p[0] + t * (q[0] - p[0]), y = p[1] + t * (q[1] - p[1]);
+  const double eps = 1e-9 * (std::abs(q[0] - p[0]) + std::abs(q[1] - p[1]) + std::abs(q[2] - p[2]));
+  return x >= c.from[0] - eps && x <= c.to[0] + eps && y >= c.from[1] - eps && y <= c.to[1] + eps;
+}
+
 }  // namespace
 
 BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& particles,
@@ -42,9 +52,11 @@ BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& p
   const double cutoff = h * std::sqrt(2.0) * (1.0 + 1e-6);
   lattice::CellList cells(particles.position, n, cutoff);
 
-  std::vector<const io::CutoutSpec*> notches;
-  for (const auto& c : cutouts)
+  std::vector<const io::CutoutSpec*> notches, delaminations;
+  for (const auto& c : cutouts) {
     if (c.kind == io::CutoutSpec::Kind::notch) notches.push_back(&c);
+    if (c.kind == io::CutoutSpec::Kind::delamination) delaminations.push_back(&c);
+  }
 
   BondTable table;
   table.row_begin.assign(n + 1, 0);
@@ -63,6 +75,8 @@ BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& p
       if (d < 0) return;
       for (const auto* notch : notches)
         if (crosses(p, q, notch->from, notch->to)) return;
+      for (const auto* delamination : delaminations)
+        if (crosses_delamination(p, q, *delamination)) return;
       row.emplace_back(static_cast<std::uint8_t>(d), static_cast<std::int32_t>(j));
     }, scratch);
     std::sort(row.begin(), row.end());

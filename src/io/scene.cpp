@@ -520,19 +520,27 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
       for (std::size_t i = 0; i < cutouts.size(); ++i) {
         JsonObject c(cutouts[i], specimen.child_path("cutouts") + "[" + std::to_string(i) + "]", file);
         CutoutSpec cut;
-        const std::string type = c.choice("type", {"hole", "notch"}, "");
-        if (type.empty()) c.fail("type", "\"hole\" or \"notch\"");
+        const std::string type = c.choice("type", {"hole", "notch", "delamination"}, "");
+        if (type.empty()) c.fail("type", "\"hole\", \"notch\" or \"delamination\"");
         if (type == "hole") {
           cut.kind = CutoutSpec::Kind::hole;
           auto center = c.numbers("center", 2);
           cut.center = {center[0], center[1]};
           cut.radius = c.positive("radius");
-        } else {
+        } else if (type == "notch") {
           cut.kind = CutoutSpec::Kind::notch;
           auto from = c.numbers("from", 2), to = c.numbers("to", 2);
           cut.from = {from[0], from[1]};
           cut.to = {to[0], to[1]};
           if (cut.from == cut.to) c.fail("to", "an end point different from \"from\"");
+        } else {
+          cut.kind = CutoutSpec::Kind::delamination;
+          cut.z = c.positive("z");
+          auto from = c.numbers("from", 2), to = c.numbers("to", 2);
+          cut.from = {std::min(from[0], to[0]), std::min(from[1], to[1])};
+          cut.to = {std::max(from[0], to[0]), std::max(from[1], to[1])};
+          if (!(cut.to[0] > cut.from[0]) || !(cut.to[1] > cut.from[1]))
+            c.fail("to", "the opposite corner of a rectangle of non-zero area (x and y both different from \"from\")");
         }
         c.finish();
         scene.cutouts.push_back(cut);

@@ -43,9 +43,12 @@ struct PlySpec {
 };
 
 struct CutoutSpec {
-  enum class Kind { hole, notch } kind = Kind::hole;
+  // hole: no particles inside the circle; notch: no bonds crossing the segment (through the
+  // thickness); delamination: no bonds crossing the plane z inside the rectangle from–to.
+  enum class Kind { hole, notch, delamination } kind = Kind::hole;
   std::array<double, 2> center{}, from{}, to{};
   double radius = 0;
+  double z = 0;  // delamination plane
 };
 
 struct RegionSpec {
@@ -97,8 +100,8 @@ struct FailureControl {
   bool enabled = false;
   double batch_fraction = 1.0;           // break every bond within this fraction of the most critical
   int max_rebalances = 500;               // re-equilibrations per step before cutting it back
-  double overshoot = 0.02;
-  bool cleave = true;                     // a broken axial bond severs the diagonals crossing its crack face                // cut the step back if the first bond is over threshold by more
+  double overshoot = 0.02;                // cut the step back if the first bond is over threshold by more
+  bool cleave = true;                     // a broken axial bond severs the diagonals crossing its crack face
   double min_increment_fraction = 1.0 / 64.0;  // smallest cut-back, as a fraction of one increment
   double stop_at_load_fraction = 0.0;     // stop once the load falls below this fraction of the peak
   double scatter = 0.0;                   // coefficient of variation of critical stretches
