@@ -168,7 +168,8 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
     stats.residual = residual;
     stats.reference = reference;
     stats.newton_steps = newton;
-    if (!std::isfinite(residual)) throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
+    if (!std::isfinite(residual) || !std::isfinite(reference))  // reference: reactions (prescribed DOFs) too
+      throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
     if (residual <= settings.tolerance * reference) {
       stats.converged = true;
       return true;
@@ -265,10 +266,12 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
     stats.iterations = iter;
     stats.residual = residual;
     stats.reference = reference;
-    if (!std::isfinite(residual)) {
+    // Non-finite forces may sit on prescribed DOFs only (a bond of zero length between two
+    // prescribed particles): then the reactions, i.e. the reference, are what is not finite.
+    if (!std::isfinite(residual) || !std::isfinite(reference)) {
       std::ostringstream msg;
-      msg << "relaxation diverged: the residual became " << residual << " after " << iter
-          << " iterations (non-finite forces)";
+      msg << "relaxation diverged: the residual became " << residual << " (reactions " << std::sqrt(totals[1])
+          << ") after " << iter << " iterations (non-finite forces)";
       throw RunError(msg.str());
     }
     if (initial_residual < 0) initial_residual = std::max(residual, reference);
