@@ -262,7 +262,19 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
   }
 
   auto progress = [&](std::int64_t it, double res) { progress_line(lambda_target, it, res, false); };
-  auto stats = relaxation_.relax(u, lambda_target, settings, progress);
+  // A divergence (RunError from the solver) names the increment and load factor, as a relaxation
+  // that runs out of iterations does.
+  auto relax = [&] {
+    try {
+      return relaxation_.relax(u, lambda_target, settings, progress);
+    } catch (const RunError& e) {
+      write_history();
+      std::ostringstream msg;
+      msg << "increment " << state_.increment << " (load factor " << lambda_target << "): " << e.what();
+      throw RunError(msg.str());
+    }
+  };
+  auto stats = relax();
   if (stats.interrupted) {
     undo();
     return Outcome::interrupted;
@@ -296,7 +308,7 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
       forces::compute_shell_sums(view, u.data(), shell_scratch_.data());
       const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
       state_.released_energy += energy_before - energy_after;
-      stats = relaxation_.relax(u, lambda_target, settings, progress);
+      stats = relax();
           if (stats.interrupted) {
         undo();
         return Outcome::interrupted;
