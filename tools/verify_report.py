@@ -215,6 +215,26 @@ def findings(results):
         "≈ 3400 for the finest hole), so the finest plate ([0/90/0], S = 10, 3 layers/ply, 74 529 particles) took 6 "
         "minutes on this loaded machine; a convergence study to 1 % in τxz for the plates is out of reach without a "
         "faster solver (multigrid, or a direct solve of the linear problem).")
+    sp = results.get("speed")
+    if sp:
+        pl = _speed_series(sp, "plate", include_spin=False)
+        te = _speed_series(sp, "tension", include_spin=False)
+        fq = "CalculiX C3D20R, quarter model"
+        lp = pl.get("lpm-dr adr", []) + pl.get("lpm-dr newton-pcg", [])
+        lt = te.get("lpm-dr adr", []) + te.get("lpm-dr newton-pcg", [])
+
+        def ch(rows, q, lim):
+            c = _cheapest(rows, q, lim)
+            return "not reached" if c is None else f"{c['wall']:.1f} s / {c['rss_mb']:.0f} MB"
+        if fq in pl and lp and fq in te and lt:
+            L.append(
+                "* **Against CalculiX (§6, same machine, same run)**: on these smooth elastic problems the quadratic "
+                "bricks reach a given error far sooner. Plate w̄ within 0.5 %: ccx " + ch(pl[fq], "w_err", 0.5)
+                + ", lpm-dr " + ch(lp, "w_err", 0.5) + "; τ̄xz within 5 %: ccx " + ch(pl[fq], "txz_err", 5.0)
+                + ", lpm-dr " + ch(lp, "txz_err", 5.0) + "; coupon E_gauge within 0.5 % of CLT: ccx "
+                + ch(te[fq], "E_err", 0.5) + ", lpm-dr " + ch(lt, "E_err", 0.5) + " (wall time / peak memory). "
+                "lpm-dr is ahead in memory per unknown (≈ 0.2 kB against 12–19 kB per equation for the direct "
+                "solver) and in wall time per unknown, and it models fracture, which the comparison does not cover.")
     L.append(
         "* **Not covered**: other ply angles (the engine supports only 0°/90°), plates with free edges, and the FE "
         "reference for the open hole.")
@@ -345,6 +365,450 @@ def plots(results, img: Path):
 
 
 # --------------------------------------------------------------------------------------------
+# Speed against error (tools/verify --only speed)
+# --------------------------------------------------------------------------------------------
+SPEED_STYLE = {  # series -> (colour, marker, line style)
+    "CalculiX C3D20R, quarter model": ("k", "s", "-"),
+    "CalculiX C3D20R, full model": ("0.55", "D", "--"),
+    "lpm-dr adr": ("tab:blue", "o", "-"),
+    "lpm-dr newton-pcg": ("tab:orange", "^", "-"),
+    "lpm-dr newton-pcg (spinning OpenMP wait)": ("tab:red", "x", ""),
+}
+SPEED_QTY = {"plate": [("w_err", "w̄ (centre deflection)"), ("sx_top_err", "σ̄x at the top"),
+                       ("txz_err", "τ̄xz at the support, mid-plane")],
+             "tension": [("E_err", "E_gauge against CLT")]}
+
+
+def _speed_series(sp, problem, include_spin=True):
+    out = {}
+    for r in sp["rows"]:
+        if r["problem"] != problem or r.get("rc", 0) != 0 or (r.get("spin") and not include_spin):
+            continue
+        out.setdefault(r["series"], []).append(r)
+    for rows in out.values():
+        rows.sort(key=lambda r: r["unknowns"])
+    return out
+
+
+def _fe_clt_range(sp):
+    v = [100 * (r["E_gauge"] / sp["clt_E"] - 1) for r in sp["rows"]
+         if r["problem"] == "tension" and r["code"] == "ccx" and r.get("E_gauge")]
+    return f"{max(v):+.3f} … {min(v):+.3f}" if v else "?"
+
+
+def _fe_3d_E(sp):
+    """E_gauge of the finest quarter ccx coupon of this run (the 3D reference of the coupon)."""
+    fe = [r for r in sp["rows"] if r["problem"] == "tension" and r["code"] == "ccx" and r.get("E_gauge")]
+    return max(fe, key=lambda r: r["unknowns"])["E_gauge"] if fe else None
+
+
+def speed_plots(sp, img: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    written = []
+    panels = [("plate", k, lab) for k, lab in SPEED_QTY["plate"]] + [("tension", k, lab) for k, lab in SPEED_QTY["tension"]]
+    e3d = _fe_3d_E(sp)
+    floor = abs(100 * (e3d / sp["clt_E"] - 1)) if e3d else None
+    for fname, rows_spec, title in (
+            ("verify_speed_time.png", (("wall", "wall time of the process, s"), ("cpu", "CPU time (user + system), s")),
+             "error against time"),
+            ("verify_speed_memory.png", (("rss_mb", "peak resident memory (max RSS), MB"),), "error against memory")):
+        nr = len(rows_spec)
+        fig, axs = plt.subplots(nr, len(panels), figsize=(15, 4.2 * nr), squeeze=False)
+        for i, (xkey, xlabel) in enumerate(rows_spec):
+            for j, (problem, qkey, qlabel) in enumerate(panels):
+                ax = axs[i][j]
+                for series, rows in _speed_series(sp, problem).items():
+                    rows = [r for r in rows if r.get(qkey) is not None]
+                    if not rows:
+                        continue
+                    c, mk, ls = SPEED_STYLE.get(series, ("m", "*", "-"))
+                    xs = [r[xkey] for r in rows]
+                    ys = [max(abs(r[qkey]), 1e-4) for r in rows]
+                    ax.plot(xs, ys, color=c, ls=ls or "none", lw=1, label=series)
+                    for x, y, r in zip(xs, ys, rows):  # filled: error > 0, open: error < 0
+                        ax.plot(x, y, mk, color=c, ms=6, mfc=c if r[qkey] > 0 else "white")
+                if problem == "tension" and floor:
+                    ax.axhline(floor, color="0.3", ls=":", lw=1)
+                    ax.set_ylim(bottom=0.5 * floor)
+                ax.set_xscale("log")
+                ax.set_yscale("log")
+                ax.grid(True, which="both", alpha=0.25)
+                ax.set_xlabel(xlabel)
+                if j == 0 or problem == "tension":
+                    ax.set_ylabel("|error| %")
+                pname = (f"plate [{'/'.join(map(str, sp['meta']['plate']['angles']))}] S = {sp['meta']['plate']['S']}"
+                         if problem == "plate" else "[0/90]s coupon")
+                ax.set_title(f"{pname}: {qlabel}", fontsize=9)
+        from matplotlib.lines import Line2D
+        handles = [Line2D([], [], color=c, marker=mk, ls=ls or "none", lw=1, label=name)
+                   for name, (c, mk, ls) in SPEED_STYLE.items()]
+        if floor:
+            handles.append(Line2D([], [], color="0.3", ls=":", lw=1,
+                                  label=f"coupon: 3D (ccx) vs CLT, {-floor:+.3f} % (free edges, not an FE error)"))
+        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7.5, frameon=False)
+        m = sp["meta"]
+        fig.suptitle(f"lpm-dr ({m['threads_lpm']} threads) and CalculiX {m['ccx_version']} ({m['threads_ccx']} threads), "
+                     f"{title}, one run {m['start']} – {m['end'][11:]} on a shared {m['cores']}-core machine "
+                     f"(load {_load_range(sp)}); filled marker: error > 0, open: error < 0", fontsize=9)
+        fig.tight_layout(rect=(0, 0.06 if nr == 1 else 0.035, 1, 1))
+        p = img / fname
+        fig.savefig(p, dpi=100)
+        plt.close(fig)
+        written.append(p)
+    # error against tolerance
+    tol = _tolerance_rows(sp)
+    if tol:
+        fig, axs = plt.subplots(1, 3, figsize=(14, 4.3))
+        for (problem, solver), rows in sorted(tol.items()):
+            c = "tab:blue" if solver == "adr" else "tab:orange"
+            qkey = "w_err" if problem == "plate" else "E_err"
+            vkey = "w_bar" if problem == "plate" else "E_gauge"
+            ax = axs[0] if problem == "plate" else axs[1]
+            ok = [r for r in rows if r.get("rc", 0) == 0]
+            ref = min(ok, key=lambda r: r["tolerance"])
+            ax.plot([r["tolerance"] for r in ok], [max(abs(r[qkey]), 1e-6) for r in ok], "o-", color=c)
+            ax.plot([r["tolerance"] for r in ok if r is not ref],
+                    [max(abs(100 * (r[vkey] / ref[vkey] - 1)), 1e-7) for r in ok if r is not ref], "o:", color=c,
+                    mfc="white")
+            axs[2].plot([r["tolerance"] for r in ok], [r["wall"] for r in ok], "o-" if problem == "plate" else "s--",
+                        color=c, label=f"{'plate' if problem == 'plate' else 'coupon'}, {ok[0]['level']}, {solver}")
+        for ax, t in ((axs[0], f"plate S = {sp['meta']['plate']['S']}: w̄"), (axs[1], "[0/90]s coupon: E_gauge vs CLT")):
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.invert_xaxis()
+            ax.grid(True, which="both", alpha=0.25)
+            ax.set_xlabel("solver.tolerance (relative residual)")
+            ax.set_ylabel("|error| %")
+            lv = [r for rs in tol.values() for r in rs if (r["problem"] == "plate") == t.startswith("plate")][0]["level"]
+            ax.set_title(f"{t} at {lv}", fontsize=9)
+        axs[2].set_xscale("log")
+        axs[2].set_yscale("log")
+        axs[2].invert_xaxis()
+        axs[2].grid(True, which="both", alpha=0.25)
+        axs[2].set_xlabel("solver.tolerance")
+        axs[2].set_ylabel("wall time, s")
+        axs[2].legend(fontsize=7)
+        from matplotlib.lines import Line2D
+        handles = []
+        for solver, c in (("adr", "tab:blue"), ("newton-pcg", "tab:orange")):
+            handles.append(Line2D([], [], color=c, marker="o", ls="-", label=f"{solver}: error against the exact value (plate) or CLT (coupon)"))
+            handles.append(Line2D([], [], color=c, marker="o", mfc="white", ls=":",
+                                  label=f"{solver}: change against the smallest tolerance reached (solver error)"))
+        fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=7.5, frameon=False)
+        fig.suptitle("lpm-dr: error against solver tolerance at a fixed resolution (a missing point: the tolerance was not "
+                     "reached, see the table)", fontsize=9)
+        fig.tight_layout(rect=(0, 0.1, 1, 1))
+        p = img / "verify_speed_tolerance.png"
+        fig.savefig(p, dpi=100)
+        plt.close(fig)
+        written.append(p)
+    return written
+
+
+def _load_range(sp):
+    loads = [v for r in sp["rows"] + sp["tolerance"] for v in (r["load"], r["load_after"])]
+    return f"{min(loads):.1f}–{max(loads):.1f}" if loads else "?"
+
+
+def _tolerance_rows(sp):
+    """{(problem, solver): rows sorted by tolerance, the 1e-6 point taken from the speed rows}."""
+    out = {}
+    cases = {(p, n) for p, n in sp["meta"]["tol_cases"]}
+    for r in sp["tolerance"] + [r for r in sp["rows"] if r["code"] == "lpm-dr" and not r.get("spin")]:
+        if (r["problem"], r["n"]) in cases:
+            out.setdefault((r["problem"], r["solver"]), []).append(r)
+    for v in out.values():
+        v.sort(key=lambda r: -r["tolerance"])
+    return out
+
+
+def _cheapest(rows, qkey, limit, key="wall"):
+    ok = [r for r in rows if r.get(qkey) is not None and abs(r[qkey]) <= limit]
+    return min(ok, key=lambda r: r[key]) if ok else None
+
+
+def speed_section(sp):
+    m = sp["meta"]
+    L = []
+    add = L.append
+    add("## 6. Speed against error, side by side with CalculiX")
+    add("")
+    ang = "/".join(map(str, m["plate"]["angles"]))
+    add(f"The Pagano plate [{ang}] S = {m['plate']['S']} and the [0/90]s coupon, solved by lpm-dr at several "
+        "resolutions and by CalculiX (C3D20R, the models of docs/fe_reference.md) at several mesh densities, **in one "
+        f"run of `tools/verify --only speed` on this machine** ({m['start']} – {m['end']}; {m['cores']} cores, {m['cpu']}, "
+        "shared with other jobs). The runs of the two codes were interleaved (smallest level of every series first) so "
+        f"that the background load hit both alike. Load average (1 min) over the runs: {_load_range(sp)}; `uptime` at the "
+        f"start: `{m['uptime_start']}`, at the end: `{m['uptime_end']}`. **Timings are measurements on a loaded machine, "
+        "not pass/fail criteria**; repeated runs of the same case varied by up to the factor shown in the \"spread\" column "
+        "(and by 2–3× between sessions, docs/fe_reference.md).")
+    add("")
+    add(f"* **lpm-dr**: `--threads {m['threads_lpm']}`, `OMP_WAIT_POLICY=passive` (see the spinning run below), both "
+        "solvers (`adr`, the default, and `newton-pcg`), tolerance 10⁻⁶, full plates (a quarter model is not exact in the "
+        "lattice, §3) and the full coupon. Runs with fewer than 8192 particles run on one thread whatever `--threads` says "
+        "(the engine's parallel threshold): the plate at 2 layers/ply.")
+    add(f"* **CalculiX** {m['ccx_version']} (Debian `calculix-ccx`), symmetric SPOOLES direct solver, "
+        f"`OMP_NUM_THREADS = CCX_NPROC_EQUATION_SOLVER = CCX_NPROC_STIFFNESS = CCX_NPROC_RESULTS = {m['threads_ccx']}` "
+        f"(the ccx log confirms \"Using up to {m['threads_ccx']} cpu(s) for spooles\"). Two models of each problem: the "
+        "quarter model (exact by symmetry for the FE, what an analyst would run) and the full model (lpm-dr's domain, 4× "
+        "the unknowns; same element size, the same answers to all printed digits).")
+    add("* **Wall time**: `time.perf_counter` around the whole process (input, model set-up, solve, output), for both "
+        "codes. **CPU time**: user + system of the process (`/usr/bin/time -v`); it is less sensitive to the load than "
+        "the wall time. **Memory**: peak resident set size of the process (`/usr/bin/time -v`, \"Maximum resident set "
+        f"size\"). Runs shorter than {m['repeat_below']:.0f} s were repeated (3 runs) and the fastest counts.")
+    ex = sp["exact_plate"]
+    add(f"* **Errors**: plate: w̄ at the centre mid-plane against Pagano ({ex['w_bar']:.5f}); σ̄x at the top (lpm-dr: top "
+        "particle layer, against the exact value there; ccx: the recovered surface value `sx_bar_top_fit`, against "
+        f"the exact {ex['sx_bar_top']:.4f}); τ̄xz at the mid-plane at the support (lpm-dr: the column next to it, "
+        f"mapped; ccx: `txz_bar_mid_fit`; exact {ex['txz_bar_mid']:.4f}). Coupon: E_gauge (gross stress over the strain "
+        "between the sections at 2.5 and 7.5 mm, in both codes) against CLT's Ex = "
+        f"{sp['clt_E']:.0f} MPa; CLT ignores the free edges, and the 3D answer (ccx) lies {_fe_clt_range(sp)} % from it "
+        "at every mesh, so on this problem an error against CLT of that size is not a discretisation error. The last "
+        "columns compare with the ccx 3D value instead.")
+    add("")
+    # plate table
+    add(f"### Plate [{ang}], S = {m['plate']['S']}")
+    add("")
+    add("| code, model / solver | level | unknowns | wall s | spread | CPU s | peak RSS MB | load | w̄ error % | σ̄x top error % | τ̄xz error % |")
+    add("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for series, rows in _speed_series(sp, "plate").items():
+        for r in rows:
+            spread = max(r["walls"]) / min(r["walls"]) if len(r["walls"]) > 1 else None
+            lvl = r["level"] + (f" ({r['particles']} particles, {r['iterations']} it.)" if r["code"] == "lpm-dr" else
+                                f" ({r['elements']} el.)")
+            add(f"| {series} | {lvl} | {r['unknowns']} | {r['wall']:.2f} | {'' if spread is None else f'{spread:.2f}×'} | "
+                f"{r['cpu']:.2f} | {r['rss_mb']:.0f} | {r['load']:.1f} | {e(r['w_err'])} | {e(r['sx_top_err'])} | "
+                f"{e(r['txz_err'])} |")
+    add("")
+    add("ccx levels: nN_zZ = N elements per side of the quarter plate (the full model: 2N per side of the plate), Z "
+        "element layers per ply. Unknowns: free equations for ccx (as it reports them), 3 × particles for lpm-dr. "
+        "\"it.\": lpm-dr iterations (ADR steps, or CG iterations summed over the Newton steps).")
+    add("")
+    # tension table
+    e3d = _fe_3d_E(sp)
+    add("### [0/90]s coupon in tension")
+    add("")
+    add("| code, model / solver | level | unknowns | wall s | spread | CPU s | peak RSS MB | load | E_gauge MPa | vs CLT % | vs ccx 3D % | F/u vs ccx finest % |")
+    add("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for series, rows in _speed_series(sp, "tension").items():
+        for r in rows:
+            spread = max(r["walls"]) / min(r["walls"]) if len(r["walls"]) > 1 else None
+            lvl = r["level"] + (f" ({r['particles']} particles, {r['iterations']} it.)" if r["code"] == "lpm-dr" else
+                                f" ({r['elements']} el.)")
+            add(f"| {series} | {lvl} | {r['unknowns']} | {r['wall']:.2f} | {'' if spread is None else f'{spread:.2f}×'} | "
+                f"{r['cpu']:.2f} | {r['rss_mb']:.0f} | {r['load']:.1f} | {r['E_gauge']:.0f} | {e(r['E_err'])} | "
+                f"{e(100 * (r['E_gauge'] / e3d - 1), 3)} | {e(r['Fu_err_fe'], 3)} |")
+    add("")
+    add(f"ccx 3D reference: E_gauge of the finest quarter mesh of this run, {e3d:.0f} MPa; \"F/u vs ccx finest\": "
+        "against the 100×24×4 quarter mesh of docs/fe_reference.md, F/u = 22644.7 N/mm.")
+    add("")
+    # equal accuracy
+    add("### Cheapest run that reaches a given error")
+    add("")
+    add("Wall time (s) / peak RSS (MB) of the cheapest run of each series whose |error| is at most the limit (— : no "
+        "run of this study reached it). lpm-dr's w̄ error changes sign between 4 and 5 layers per ply, so its small w̄ "
+        "error at 5 layers/ply is partly a crossing; τ̄xz shows its real rate.")
+    add("")
+    limits = [("plate", "w_err", "w̄", (5.0, 1.0, 0.5, 0.1)), ("plate", "sx_top_err", "σ̄x top", (5.0, 1.0, 0.5)),
+              ("plate", "txz_err", "τ̄xz", (10.0, 5.0, 1.0)), ("tension", "E_err", "E_gauge vs CLT", (1.0, 0.5))]
+    series_all = list(dict.fromkeys(s for p in ("plate", "tension") for s in _speed_series(sp, p, include_spin=False)))
+    add("| quantity | |error| ≤ | " + " | ".join(series_all) + " |")
+    add("|---|---:|" + "---:|" * len(series_all))
+    for problem, qkey, qlab, lims in limits:
+        ser = _speed_series(sp, problem, include_spin=False)
+        for lim in lims:
+            cells = []
+            for s in series_all:
+                c = _cheapest(ser.get(s, []), qkey, lim)
+                cells.append("—" if c is None else f"{c['wall']:.2f} s / {c['rss_mb']:.0f} MB")
+            add(f"| {'plate ' if problem == 'plate' else 'coupon '}{qlab} | {lim:g} % | " + " | ".join(cells) + " |")
+    add("")
+    # spinning run
+    spin = [r for r in sp["rows"] if r.get("spin") and r.get("rc", 0) == 0]
+    if spin:
+        s = spin[0]
+        base = [r for r in sp["rows"] if r["code"] == "lpm-dr" and not r.get("spin") and r["problem"] == s["problem"]
+                and r["n"] == s["n"] and r["solver"] == s["solver"]]
+        if base:
+            b = base[0]
+            add(f"**OpenMP wait policy.** The same lpm-dr run (plate, {s['level']}, {s['solver']}) with libgomp's default "
+                f"wait policy (threads spin at every barrier) took {s['wall']:.1f} s wall / {s['cpu']:.1f} s CPU (load "
+                f"{s['load']:.1f}) against {b['wall']:.1f} s / {b['cpu']:.1f} s with `OMP_WAIT_POLICY=passive` (load "
+                f"{b['load']:.1f}). On an oversubscribed machine the spinning thread burns the time slice the other one "
+                "needs, and a relaxation step has several parallel regions, so the default policy can cost several times "
+                "the wall time (5× in a test before this run: 30 s against 6 s at load 9). On an idle machine spinning is "
+                "harmless. The engine does not set a policy itself.")
+            add("")
+    # tolerance
+    tol = _tolerance_rows(sp)
+    if tol:
+        add("### lpm-dr: error against solver tolerance")
+        add("")
+        add("Same resolution, `solver.tolerance` from 10⁻² to 10⁻⁸ (the convergence test: ‖residual on the free DOFs‖ ≤ "
+            "tolerance × max(‖applied‖, ‖reactions‖)). \"Solver error\": the change of the value against the run with "
+            "the smallest tolerance; \"error\": against the exact value (plate) or CLT (coupon).")
+        add("")
+        add("| problem | solver | tolerance | iterations | wall s | CPU s | value | error % | solver error % |")
+        add("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+        for (problem, solver), rows in sorted(tol.items()):
+            vkey, qkey = ("w_bar", "w_err") if problem == "plate" else ("E_gauge", "E_err")
+            ok = [r for r in rows if r.get("rc", 0) == 0]
+            ref = min(ok, key=lambda r: r["tolerance"]) if ok else None
+            for r in rows:
+                pname = f"plate, {r['level']}" if problem == "plate" else f"coupon, {r['level']}"
+                if r.get("rc", 0) != 0:
+                    import re
+                    msg = " ".join(r.get("error") or [])
+                    mres = re.search(r"relative residual ([0-9.eE+-]+)", msg)
+                    mit = re.search(r"did not converge in (\d+) iterations", msg)
+                    why = (f"not reached: stalled at relative residual {float(mres.group(1)):.2g}" if mres else
+                           f"failed (exit {r['rc']})")
+                    add(f"| {pname} | {solver} | {r['tolerance']:.0e} | {'> ' + mit.group(1) if mit else ''} | "
+                        f"{r['wall']:.2f} | {r['cpu']:.2f} | {why} | | |")
+                    continue
+                se = 100 * (r[vkey] / ref[vkey] - 1)
+                add(f"| {pname} | {solver} | {r['tolerance']:.0e} | {r['iterations']} | {r['wall']:.2f} | {r['cpu']:.2f} | "
+                    f"{r[vkey]:.6g} | {e(r[qkey], 3)} | {'(reference)' if r is ref else f'{se:+.2e}'} |")
+        add("")
+    L.extend(speed_findings(sp))
+    return L
+
+
+def speed_findings(sp):
+    """The paragraph on where each code is ahead (numbers from this run)."""
+    by = {r["name"]: r for r in sp["rows"] if r.get("rc", 0) == 0}
+    plate = _speed_series(sp, "plate", include_spin=False)
+    ten = _speed_series(sp, "tension", include_spin=False)
+    fq, ff = "CalculiX C3D20R, quarter model", "CalculiX C3D20R, full model"
+    la, ln = "lpm-dr adr", "lpm-dr newton-pcg"
+    if not all(s in plate for s in (fq, ff, la, ln)) or not all(s in ten for s in (fq, la, ln)):
+        return []
+    L = ["### Where each code is ahead", ""]
+    q0, qN = plate[fq][0], plate[fq][-1]
+    lfin = min(plate[la][-1], plate[ln][-1], key=lambda r: r["wall"])
+    l4 = [r for r in plate[ln] if r["n"] == 4][0]
+    fastest_lpm = {r["n"]: min((x for x in plate[la] + plate[ln] if x["n"] == r["n"]), key=lambda x: x["wall"])
+                   for r in plate[la]}
+
+    def bytes_per_unknown(r, base):
+        return 1e6 * (r["rss_mb"] - base) / r["unknowns"]
+    base_l = min(r["rss_mb"] for r in plate[la] + plate[ln])
+    base_f = min(r["rss_mb"] for r in plate[fq] + ten[fq])
+    fN = plate[ff][-1]
+    L.append(
+        "* **Smooth elastic fields: CalculiX is far ahead in accuracy per second.** On the plate its coarsest quarter "
+        f"mesh ({q0['level']}, {q0['wall']:.2f} s, {q0['rss_mb']:.0f} MB) has w̄ within {abs(q0['w_err']):.2f} % and "
+        f"τ̄xz within {abs(q0['txz_err']):.2f} %; lpm-dr first gets w̄ below that at 4 layers/ply ({e(l4['w_err'])} %, "
+        f"{fastest_lpm[4]['wall']:.0f} s) and its τ̄xz error is still {e(lfin['txz_err'])} % at {lfin['level']} "
+        f"({lfin['particles']} particles, {lfin['wall']:.0f} s). ccx's finest quarter mesh ({qN['level']}, {qN['wall']:.0f} s) "
+        f"is within {abs(qN['w_err']):.3f} % (w̄), {abs(qN['sx_top_err']):.2f} % (σ̄x) and {abs(qN['txz_err']):.2f} % (τ̄xz). "
+        "The quadratic bricks converge at a high rate on this smooth field (w̄: "
+        + ", ".join(f"{e(r['w_err'], 3)}" for r in plate[fq]) +
+        " %), lpm-dr at about first to second order with a sign change of the w̄ error between 4 and 5 layers per ply ("
+        + ", ".join(f"{e(r['w_err'])}" for r in plate[la]) +
+        " % for " + ", ".join(str(r["n"]) for r in plate[la]) + " layers/ply: it heads for a small negative offset, "
+        "as the cylindrical-bending strips of §1 do). Even on lpm-dr's domain (ccx full model, 4× the unknowns of the "
+        f"quarter) ccx reaches w̄ {e(plate[ff][1]['w_err'], 3)} % in {plate[ff][1]['wall']:.1f} s.")
+    t0, tN = ten[fq][0], ten[fq][-1]
+    tl = min(ten[la][-1], ten[ln][-1], key=lambda r: r["wall"])
+    e3d = _fe_3d_E(sp)
+    L.append(
+        "* **Coupon: CalculiX is converged at its coarsest mesh.** The 8×2×1 quarter mesh "
+        f"({t0['wall']:.2f} s, {t0['rss_mb']:.0f} MB) gives E_gauge within {abs(100 * (t0['E_gauge'] / e3d - 1)):.3f} % of its "
+        f"finest mesh; lpm-dr is {e(100 * (tl['E_gauge'] / e3d - 1))} % off the 3D value at {tl['level']} "
+        f"({tl['particles']} particles, {tl['wall']:.0f} s), converging at about first order (the free-surface layers, "
+        "Findings above). No lpm-dr resolution within reach here matches the FE on this problem.")
+    lpm_all = plate[la] + plate[ln] + ten[la] + ten[ln]
+    bl = [bytes_per_unknown(r, base_l) for r in lpm_all if r["unknowns"] > 1e5]
+    fe_all = plate[fq] + plate[ff] + ten[fq] + ten.get(ff, [])
+    bf = [bytes_per_unknown(r, base_f) for r in fe_all if r["unknowns"] > 2e4]
+    big_l = max(lpm_all, key=lambda r: r["unknowns"])
+    big_f = max(fe_all, key=lambda r: r["rss_mb"])
+    L.append(
+        "* **Memory: lpm-dr is far ahead per unknown.** It is matrix-free: above the ≈ "
+        f"{base_l:.0f} MB of an empty process it needs {min(bl):.0f}–{max(bl):.0f} bytes per unknown, growing linearly "
+        f"({big_l['unknowns']} unknowns in {big_l['rss_mb']:.0f} MB). The direct solver's factor grows faster than "
+        f"linearly: {min(bf) / 1000:.0f}–{max(bf) / 1000:.0f} kB per equation here ({big_f['unknowns']} equations, "
+        f"{big_f['series'].split(', ')[1]}, {big_f['level']}: {big_f['rss_mb']:.0f} MB), 2 threads adding to it. At equal "
+        "accuracy the picture is mixed, because ccx needs far fewer unknowns: for w̄ within 0.5 % lpm-dr (4 layers/ply, "
+        f"{l4['rss_mb']:.0f} MB) used less memory than the cheapest ccx model that reached it ({_cheapest(plate[fq], 'w_err', 0.5, 'rss_mb')['rss_mb']:.0f} MB), "
+        f"for σ̄x at the top within 1 % ({_cheapest(plate[la] + plate[ln], 'sx_top_err', 1.0, 'rss_mb')['rss_mb']:.0f} against "
+        f"{_cheapest(plate[fq], 'sx_top_err', 1.0, 'rss_mb')['rss_mb']:.0f} MB) too, but for τ̄xz and for the coupon ccx "
+        "is ahead in memory as well. The memory advantage decides where a direct FE solve no longer fits: the full "
+        f"ccx plate at {fN['level']} already took {fN['rss_mb'] / 1000:.1f} GB for {fN['unknowns']} equations.")
+    L.append(
+        "* **Time per unknown: lpm-dr is cheaper** (wall "
+        + f"{1e3 * lfin['wall'] / lfin['unknowns']:.2f} ms per unknown at {lfin['level']} on the plate, ccx "
+        + f"{1e3 * fN['wall'] / fN['unknowns']:.2f} ms at its full {fN['level']} mesh, {1e3 * qN['wall'] / qN['unknowns']:.2f} ms "
+        f"at the quarter {qN['level']}), and its cost grows as N × iterations with the iterations ∝ the resolution "
+        "(N^4/3), the direct solver's faster. But on these smooth problems equal unknowns is far from equal accuracy: "
+        "the quadratic bricks need one to two orders of magnitude fewer unknowns for the same error, which more than "
+        "makes up for it at every size reached here.")
+    ratio_p = [min(x["wall"] for x in plate[la] if x["n"] == r["n"]) / r["wall"] for r in plate[ln]]
+    ratio_t = [r["wall"] / min(x["wall"] for x in ten[la] if x["n"] == r["n"]) for r in ten[ln]]
+    L.append(
+        f"* **lpm-dr's two solvers**: newton-pcg was {min(ratio_p):.1f}–{max(ratio_p):.1f}× faster than adr on the plate "
+        f"(bending, where ADR needs many steps), adr {min(ratio_t):.1f}–{max(ratio_t):.1f}× faster than newton-pcg on the "
+        "coupon (in-plane tension); the answers agree to the tolerance.")
+    tol = _tolerance_rows(sp)
+    if tol:
+        parts, ratios, savings, at6, stalled, reached = [], [], [], [], [], []
+        for (problem, solver), rows in sorted(tol.items()):
+            ok = [r for r in rows if r.get("rc", 0) == 0]
+            if len(ok) < 2:
+                continue
+            pn = "plate" if problem == "plate" else "coupon"
+            vkey = "w_bar" if problem == "plate" else "E_gauge"
+            ref = min(ok, key=lambda r: r["tolerance"])
+            disc = abs(ref["w_err" if problem == "plate" else "E_err"])
+            serr = {r["tolerance"]: abs(100 * (r[vkey] / ref[vkey] - 1)) for r in ok}
+            good = [r for r in ok if serr[r["tolerance"]] <= 0.1 * disc]
+            loose = max(good, key=lambda r: r["tolerance"]) if good else ref
+            r6 = [r for r in ok if r["tolerance"] == 1e-6]
+            r4 = [r for r in ok if r["tolerance"] == 1e-4]
+            if r6:
+                parts.append(f"{pn} {solver}: {loose['tolerance']:.0e} ({loose['wall']:.1f} s against {r6[0]['wall']:.1f} s "
+                             "at 10⁻⁶)")
+                at6.append(f"{pn} {solver} {serr[1e-6]:.1e} %")
+            if solver == "adr":
+                rs = [serr[t] / 100 / t for t in (1e-3, 1e-4, 1e-5) if t in serr]
+                if rs:
+                    ratios.append(f"{min(rs):.1f}–{max(rs):.1f} times the tolerance on the {pn}")
+                if r4 and r6:
+                    savings.append(100 * (1 - r4[0]["wall"] / r6[0]["wall"]))
+            for r in rows:
+                if r.get("rc", 0) != 0:
+                    import re
+                    m_ = re.search(r"relative residual ([0-9.eE+-]+)", " ".join(r.get("error") or []))
+                    stalled.append((pn, solver, r["tolerance"], f" at {float(m_.group(1)):.2g}" if m_ else ""))
+                else:
+                    reached.append((pn, solver, r["tolerance"], ""))
+        smallest = min(t for _, _, t, _ in stalled + reached)
+        st = sorted({f"{pn} {solver} (stopped{why})" for pn, solver, t, why in stalled})
+        rc = sorted({f"{pn} {solver}" for pn, solver, t, _ in reached if t == smallest})
+        L.append(
+            "* **Solver tolerance** (table above). The largest tolerance whose solver error is below a tenth of the "
+            "discretisation error at that resolution: " + "; ".join(parts) + ". The same tolerance does not mean the "
+            "same solver error for the two solvers: ADR's relative solver error is " + " and ".join(ratios) + ", "
+            "decade by decade; Newton-PCG's is far smaller (its last Newton step overshoots the tolerance). ADR's "
+            "iterations grow by a roughly constant number per decade, so 10⁻⁴ instead of 10⁻⁶ saved "
+            + (f"{min(savings):.0f}–{max(savings):.0f} %" if savings else "?") + " of the wall time. Solver error at the "
+            "default 10⁻⁶: " + ", ".join(at6) + f". {smallest:.0e} was "
+            + (f"not reached by {', '.join(st)}: the residual stops decreasing just above it (the ADR run then ends "
+               "at solver.max_iterations, the Newton-PCG one when its iterations stall, with the same message)"
+               if st else "reached by every run")
+            + (f", but was by {', '.join(rc)}" if st and rc else "") + ".")
+    L.append(
+        "* **Not compared here**: what lpm-dr is for — damage, cracks and delamination growing by bond breaking without "
+        "remeshing, which this linear C3D20R model cannot do at all. The comparison covers only the elastic problems "
+        "with exact answers; it says nothing about the cost of a progressive-failure FE analysis.")
+    L.append("")
+    return L
+
+
+# --------------------------------------------------------------------------------------------
 # Report
 # --------------------------------------------------------------------------------------------
 
@@ -380,8 +844,11 @@ def write(results: dict, md_path: Path, img: Path):
         "Wall times are those of this 2-core machine shared with other jobs (load average 6–8), 2 threads; "
         "they vary by 2× between repeated runs.")
     add("")
-    add("Rerun: `tools/verify` (≈ 30–40 min here; cached runs are skipped, `--force` reruns; `--only cyl,plate,...`). "
-        "The cheapest cases are regular tests: `tests/app/test_verification.cpp`.")
+    add("Rerun: `tools/verify` (≈ 30–40 min here for the accuracy cases, plus ≈ 25 min for the speed study; cached runs "
+        "are skipped, `--force` reruns; `--only cyl,plate,...`). The speed study against CalculiX alone (§6): "
+        "`tools/verify --only speed [--force]` (needs `ccx` and `/usr/bin/time`; its timings are only comparable "
+        "within one run, so rerun it with `--force` after rebuilding). The cheapest cases are regular tests: "
+        "`tests/app/test_verification.cpp`.")
     add("")
     L.extend(findings(results))
     add("")
@@ -503,6 +970,14 @@ def write(results: dict, md_path: Path, img: Path):
             f"{r0['net_mean_ref']:.3f} instead of W/(W−D) = {r0['net_mean_exact']:.3f}, i.e. it is not in equilibrium "
             "and is only a guide away from the edge.")
         add("")
+    # ---------------------------------------------------------------- speed against error
+    sp = results.get("speed")
+    if sp:
+        L.extend(speed_section(sp))
+        add("")
+        for p in speed_plots(sp, img):
+            add(f"![{p.stem}](img/{p.name})")
+            add("")
     # ---------------------------------------------------------------- plots + weak points
     add("## Plots")
     add("")
