@@ -36,6 +36,8 @@ Simulation::Simulation(Model& model, RunOptions options)
     critical_ = failure::critical_stretches(model);
     saved_bond_state_.resize(model.bonds.num_bond_ends());
     shell_scratch_.resize(forces::kShellSumStride * model.particles.size());
+    // Pieces cut loose from the start are frozen from the start, as after a restart (restore()).
+    relaxation_.set_frozen(failure::detached_particles(model.bonds, model.boundary, model.particles.size()));
   }
   saved_displacement_.resize(dofs);
   saved_displacement_before_.resize(dofs);
@@ -247,6 +249,23 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     if (failure) relaxation_.set_frozen(failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
   };
 
+  // Frozen (detached) fragments keep their displacement: no warm-start extrapolation, and their
+  // bonds do not break any more (a frozen-in stretch is no load: a loose piece would spring back).
+  std::vector<std::uint8_t> frozen;
+  std::vector<double> masked_critical;
+  const std::vector<double>* critical = &critical_;
+  auto find_frozen = [&] {
+    frozen = failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size());
+    critical = &critical_;
+    if (std::find(frozen.begin(), frozen.end(), std::uint8_t{1}) == frozen.end()) return;
+    masked_critical = critical_;
+    for (std::size_t i = 0; i < frozen.size(); ++i)
+      if (frozen[i])
+        for (std::uint32_t b = model_.bonds.row_begin[i]; b < model_.bonds.row_begin[i + 1]; ++b) masked_critical[b] = 0;
+    critical = &masked_critical;
+  };
+  if (failure) find_frozen();
+
   // Warm start: extrapolate the last two converged states (the unloaded state counts) linearly in
   // the load factor; exact for a linear response.
   const double lambda = state_.lambda;
@@ -257,7 +276,7 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     for (std::ptrdiff_t k = 0; k < dofs; ++k) {
       const double step = u[k] - before[k];
       before[k] = u[k];
-      u[k] += ratio * step;
+      if (frozen.empty() || !frozen[k / 3]) u[k] += ratio * step;
     }
   }
 
@@ -291,11 +310,11 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     int rebalances = 0;
     // The step overshot the onset of breaking: bisect so that bonds start to break at (close to)
     // the load where they reach their critical stretch.
-    if (allow_cut && breaker_.max_ratio(view, u.data(), critical_) > 1.0 + model_.scene.failure.overshoot) {
+    if (allow_cut && breaker_.max_ratio(view, u.data(), *critical) > 1.0 + model_.scene.failure.overshoot) {
       undo();
       return Outcome::cut_back;
     }
-    while (breaker_.max_ratio(view, u.data(), critical_) >= 1.0) {
+    while (breaker_.max_ratio(view, u.data(), *critical) >= 1.0) {
       if (rebalances >= model_.scene.failure.max_rebalances && allow_cut) {
         // Too many re-equilibrations in one step: undo it and retry with a smaller step.
         undo();
@@ -303,7 +322,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
       }
       const double energy_before = state_.history.back().strain_energy;
       const auto result = breaker_.break_batch(model_.bonds, model_.scene.failure.batch_fraction, model_.scene.failure.cleave);
-      relaxation_.set_frozen(failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
+      find_frozen();
+      relaxation_.set_frozen(frozen);
       // Energy released at fixed displacement by removing the bonds.
       forces::compute_shell_sums(view, u.data(), shell_scratch_.data());
       const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
