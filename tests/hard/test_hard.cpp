@@ -433,7 +433,7 @@ json block(int n, double nu, bool confined) {
 }
 }  // namespace
 
-TEST_CASE("hard 4: isotropic nu = 0.49 is accepted and converges; against exact elasticity") {
+TEST_CASE("hard 4: isotropic nu = 0.49 is accepted and converges, checked against exact elasticity") {
   // Finding: the engine accepts nu = 0.49 (nonlocal T = 2.7 k) and ADR converges quickly. The
   // answer carries a boundary layer that decays as 2R/L: in uniaxial strain (σxx = C11 ε,
   // C11 = 17.1 E) the interior stress is −18.0 % (n = 8) and −9.1 % (n = 16) off, i.e.
