@@ -249,7 +249,7 @@ TEST_CASE("hard 1: extreme contrast (k3 < 0.5 % of k1) converges and the coupon 
     const auto result = run_coupon(coupon(mat, c.angles, 2, R, 3.0625, 0.5, c.method), dir, c.name);
     const double exact = clt_modulus_x(mat, c.angles);
     const double err = error_pct(result.modulus, exact);
-    MESSAGE(c.name << ": E = " << result.modulus << " MPa, CLT " << exact << " MPa, error " << err << " %, "
+    MESSAGE(std::string(c.name) << ": E = " << result.modulus << " MPa, CLT " << exact << " MPa, error " << err << " %, "
                    << result.iterations << " iterations, residual " << result.residual);
     CHECK(result.residual <= 1e-6);
     CHECK(err > c.lo);
@@ -539,6 +539,9 @@ TEST_CASE("hard 5: one increment ten times the failure strain is cut back automa
   check_finite(summary, "summary.json");
   CHECK(summary["completed"] == true);
   CHECK(summary["rows"] == lf.size());
+  const auto& its = h.at("iterations");
+  MESSAGE("iterations: " << summary["total_iterations"] << " in all, at most "
+                         << *std::max_element(its.begin(), its.end()) << " in one row");
   CHECK(summary["peak_load"].get<double>() == doctest::Approx(peak));
   fs::remove_all(dir);
 }
@@ -589,7 +592,9 @@ TEST_CASE("hard 6: avalanche, a uniform bar whose bonds all reach the threshold 
   const double strain = 0.22 * cascade_load / 11;
   CHECK(strain > 0.009);
   CHECK(strain < 0.0105);
-  check_finite(json::parse(slurp(dir / "run" / "summary.json")), "summary.json");
+  const auto summary = json::parse(slurp(dir / "run" / "summary.json"));
+  check_finite(summary, "summary.json");
+  MESSAGE("iterations: " << summary["total_iterations"] << " in all");
   fs::remove_all(dir);
 }
 
@@ -609,6 +614,7 @@ TEST_CASE("hard 7: a piece that detaches under force control is frozen: no NaN, 
   const auto summary = json::parse(slurp(dir / "run" / "summary.json"));
   check_finite(summary, "summary.json");
   CHECK(summary["completed"] == true);
+  MESSAGE("iterations: " << summary["total_iterations"] << " in all");
   const auto& broken = h.at("broken_bonds");
   std::size_t first = 0;
   while (first < broken.size() && broken[first] == 0) ++first;
