@@ -315,11 +315,19 @@ struct Traffic {
   double minimum = 0, no_reuse = 0;
 };
 
-Traffic force_traffic(std::size_t particles, std::size_t bond_ends) {
+// Cauchy material (every T = 0): pass 1 is skipped and pass 2 reads no shell sums, only the zero
+// fill of S, W (32 B per particle) remains: 24 + 1 + 4 + 24 + 32 = 85 B per particle + 6 B per bond
+// end; no_reuse adds u_j (24) + ply_j (1) per bond end.
+Traffic force_traffic(std::size_t particles, std::size_t bond_ends, bool nonlocal) {
   const double n = static_cast<double>(particles), e = static_cast<double>(bond_ends);
   Traffic t;
-  t.minimum = n * (24 + 1 + 4 + 32) + e * 6 + n * (24 + 1 + 4 + 32 + 24) + e * 6;
-  t.no_reuse = t.minimum + e * (24 + 24 + 32 + 1);
+  if (nonlocal) {
+    t.minimum = n * (24 + 1 + 4 + 32) + e * 6 + n * (24 + 1 + 4 + 32 + 24) + e * 6;
+    t.no_reuse = t.minimum + e * (24 + 24 + 32 + 1);
+  } else {
+    t.minimum = n * (24 + 1 + 4 + 24 + 32) + e * 6;
+    t.no_reuse = t.minimum + e * (24 + 1);
+  }
   return t;
 }
 
@@ -337,22 +345,32 @@ struct ForceTiming {
 ForceTiming time_forces(const lpm::forces::LatticeView& view, const std::vector<double>& u, std::vector<double>& sums,
                         std::vector<double>& f, int threads, int min_reps, int max_reps, double seconds_budget) {
   omp_set_num_threads(threads);
-  // Warm-up (page faults, thread pool start) and a first estimate of the cost.
-  lpm::forces::internal_forces(view, u.data(), sums.data(), f.data());
-  auto t0 = Clock::now();
-  lpm::forces::internal_forces(view, u.data(), sums.data(), f.data());
-  const double estimate = std::max(seconds_since(t0), 1e-6);
+  const bool nonlocal = view.constants->nonlocal;
+  // One force evaluation as the solver runs it: both passes (each timed on its own), or, when every
+  // T = 0, internal_forces as a whole (it skips pass 1). Returns {pass 1, pass 2} seconds.
+  auto one = [&]() -> std::pair<double, double> {
+    auto t = Clock::now();
+    if (!nonlocal) {
+      lpm::forces::internal_forces(view, u.data(), sums.data(), f.data());
+      return {0.0, seconds_since(t)};
+    }
+    lpm::forces::compute_shell_sums(view, u.data(), sums.data());
+    const double a = seconds_since(t);
+    t = Clock::now();
+    lpm::forces::compute_internal_forces(view, u.data(), sums.data(), f.data());
+    return {a, seconds_since(t)};
+  };
+  // Warm-up (page faults, thread pool start) and a first estimate of the cost (the same calls as
+  // the timed loop, so instruction counts per call are exact: bench/profile.py).
+  one();
+  const auto first = one();
+  const double estimate = std::max(first.first + first.second, 1e-6);
   const int reps = std::clamp(static_cast<int>(seconds_budget / estimate), min_reps, max_reps);
   std::vector<double> p1, p2, tot, cpu;
   const CpuSnapshot c0 = cpu_snapshot();
   for (int r = 0; r < reps; ++r) {
     const double cpu0 = thread_cpu_seconds();
-    t0 = Clock::now();
-    lpm::forces::compute_shell_sums(view, u.data(), sums.data());
-    const double a = seconds_since(t0);
-    t0 = Clock::now();
-    lpm::forces::compute_internal_forces(view, u.data(), sums.data(), f.data());
-    const double b = seconds_since(t0);
+    const auto [a, b] = one();
     cpu.push_back(thread_cpu_seconds() - cpu0);
     p1.push_back(a);
     p2.push_back(b);
@@ -534,7 +552,9 @@ int main(int argc, char** argv) {
       "ply_i 1 + row_begin 4 + write S,W 32 = 61 B per particle; pass 2: u_i 24 + ply_i 1 + row_begin 4 + S,W_i 32 + "
       "write f 24 = 85 B per particle; each pass per bond end: neighbour 4 + direction 1 + state 1 = 6 B. Neighbours' "
       "u, S, W, ply are assumed to be cache hits (lattice order); writes counted once (no write-allocate), like "
-      "STREAM. no_reuse model adds 81 B per bond end (u_j in both passes, S,W_j and ply_j in pass 2).";
+      "STREAM. no_reuse model adds 81 B per bond end (u_j in both passes, S,W_j and ply_j in pass 2). Cauchy "
+      "material (every T = 0, pass 1 skipped): 85 B per particle (u_i, ply_i, row_begin, write f, zero fill of S,W) + "
+      "6 B per bond end; no_reuse adds 25 B per bond end (u_j, ply_j).";
 
   // STREAM first, on a quiet heap.
   const std::size_t stream_n = opt.stream_mib * (std::size_t{1} << 20) / sizeof(double);
@@ -636,7 +656,7 @@ int main(int argc, char** argv) {
       }
 
       // --- force evaluation ----------------------------------------------------------------
-      const Traffic traffic = force_traffic(n, ends);
+      const Traffic traffic = force_traffic(n, ends, model.constants.nonlocal);
       sj["traffic_bytes_min"] = traffic.minimum;
       sj["traffic_bytes_no_reuse"] = traffic.no_reuse;
       {
@@ -658,6 +678,7 @@ int main(int argc, char** argv) {
                  {"pass1_seconds_median", t.pass1_median},
                  {"pass2_seconds_median", t.pass2_median},
                  {"ns_per_bond_end", 1e9 * t.total_median / static_cast<double>(ends)},
+                 {"ns_per_bond_end_min", 1e9 * t.total_min / static_cast<double>(ends)},
                  {"ns_per_bond", 2e9 * t.total_median / static_cast<double>(ends)},
                  {"ns_per_particle", 1e9 * t.total_median / dn},
                  {"achieved_Bps_min_model", bw},

@@ -21,7 +21,8 @@ import sys
 import tempfile
 
 METHOD_ARGS = ["--methods", "adr"]  # profile the ADR solver (the harness's reference method)
-KERNELS = {"pass1": "lpm::forces::compute_shell_sums", "pass2": "lpm::forces::compute_internal_forces"}
+KERNELS = {"pass1": "lpm::forces::compute_shell_sums", "pass2": "lpm::forces::compute_internal_forces",
+           "both": "lpm::forces::internal_forces"}
 
 
 def annotate(outfile, inclusive):
@@ -65,18 +66,30 @@ def main():
     result = {"tool": "callgrind", "size": args.size, "kernel": [], "relax": None}
 
     for material in ("cauchy", "ortho"):
-        out, js = run(args.bench, ["--sizes", args.size, "--relax-sizes", "0", "--field-sizes", "0", "--materials", material,
-                                   "--min-reps", str(args.reps), "--reps", str(args.reps)],
-                      [KERNELS["pass1"] + "*", KERNELS["pass2"] + "*"], work, f"kernel_{material}")
+        # time_forces makes 2 warm-up calls plus one per repetition, each either internal_forces
+        # (Cauchy: pass 1 skipped) or compute_shell_sums + compute_internal_forces (nonlocal). One
+        # toggled function per run: toggles must not nest (entering a second toggled function
+        # switches collection off again), and "name(*)", not "name*", which would also match the
+        # OpenMP clone "name(...) [clone ._omp_fn.0]". Callgrind's inclusive costs through
+        # GOMP_parallel are unreliable, so only the collected totals are used.
+        nonlocal_scene = material != "cauchy"
+        calls = args.reps + 2
+        bench_args = ["--sizes", args.size, "--relax-sizes", "0", "--field-sizes", "0", "--materials", material,
+                      "--min-reps", str(args.reps), "--reps", str(args.reps)]
+        passes = [KERNELS["pass1"], KERNELS["pass2"]] if nonlocal_scene else [KERNELS["both"]]
+        per_pass = []
+        for k, fn in enumerate(passes):
+            out, js = run(args.bench, bench_args, [fn + "(*)"], work, f"kernel_{material}_{k}")
+            total, _ = annotate(out, inclusive=False)
+            per_pass.append(total / calls)
         sc = js["scenes"][0]
-        calls = args.reps + 2  # time_forces: 2 warm-up internal_forces calls + reps timed passes
-        _, rows = annotate(out, inclusive=False)
+        assert sc["nonlocal"] == nonlocal_scene
         ends, n = sc["bond_ends"], sc["particles"]
-        p1 = cost_of(rows, KERNELS["pass1"]) / calls
-        p2 = cost_of(rows, KERNELS["pass2"]) / calls
+        p1, p2 = (per_pass[0], per_pass[1]) if nonlocal_scene else (0.0, per_pass[0])
+        per_eval = p1 + p2
         e = {"scene": sc["name"], "particles": n, "bond_ends": ends, "nonlocal": sc["nonlocal"],
-             "ir_per_eval": p1 + p2, "ir_pass1_per_bond_end": p1 / ends, "ir_pass2_per_bond_end": p2 / ends,
-             "ir_per_bond_end": (p1 + p2) / ends, "ir_per_particle": (p1 + p2) / n}
+             "ir_per_eval": per_eval, "ir_pass1_per_bond_end": p1 / ends, "ir_pass2_per_bond_end": p2 / ends,
+             "ir_per_bond_end": per_eval / ends, "ir_per_particle": per_eval / n}
         result["kernel"].append(e)
         print(f"{sc['name']}: {e['ir_per_bond_end']:.1f} instructions per bond end per force evaluation "
               f"(pass 1 {e['ir_pass1_per_bond_end']:.1f}, pass 2 {e['ir_pass2_per_bond_end']:.1f})")
@@ -90,7 +103,9 @@ def main():
     total, incl = annotate(out, inclusive=True)
     _, excl = annotate(out, inclusive=False)
     evals = rl["force_evaluations"]
-    kernel = cost_of(excl, KERNELS["pass1"]) + cost_of(excl, KERNELS["pass2"])
+    # Exclusive costs of every lpm::forces function (the passes and their OpenMP clones); the
+    # solver's epilogue fused into the force pass (AdrBlock::run) counts as solver work.
+    kernel = sum(c for c, fn in excl if "lpm::forces::" in fn)
     top = [{"function": re.sub(r"\s*\[/.*\]$", "", fn)[:160], "ir": c, "fraction": c / total} for c, fn in excl[:10]]
     result["relax"] = {"scene": sc["name"], "particles": sc["particles"], "force_evaluations": evals,
                        "iterations": rl["iterations"], "ir_total": total, "ir_per_iteration": total / evals,

@@ -1,6 +1,8 @@
 #include "lpm/forces/forces.hpp"
 
 #include <algorithm>
+#include <cstddef>
+#include <cstdint>
 #include <cmath>
 
 #include "lpm/core/reduce.hpp"
@@ -56,63 +58,155 @@ inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, doub
 }  // namespace
 
 namespace {
+
+// Bond geometry that never changes, per direction: reference bond vector and rest length
+// (THEORY.md §1), gathered into one small table (18 × 5 values, L1-resident) per call so the inner
+// loops index it by the bond end's direction byte instead of chasing offset[d], kDirections[d].shell
+// and rest_length[shell].
+struct DirectionTable {
+  double ox[kNumDirections], oy[kNumDirections], oz[kNumDirections], rest[kNumDirections];
+  int shell[kNumDirections];
+};
+
+DirectionTable direction_table(const bonds::BondConstants& c) {
+  DirectionTable t;
+  for (int d = 0; d < kNumDirections; ++d) {
+    t.ox[d] = c.offset[d][0];
+    t.oy[d] = c.offset[d][1];
+    t.oz[d] = c.offset[d][2];
+    t.shell[d] = kDirections[d].shell;
+    t.rest[d] = c.rest_length[t.shell[d]];
+  }
+  return t;
+}
+
 // Per particle and shell: Σ h_b and Σ T_b h_b over intact bonds, where h_b = half_of(i, b) is the
 // half elongation (pass 1) or its directional derivative (pass 1 of the tangent).
 template <class HalfOf>
-void accumulate_shell_sums(const LatticeView& v, double* sums, HalfOf&& half_of) {
+void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, double* sums, HalfOf&& half_of) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
-  const auto& c = *v.constants;
+  const double* T = v.constants->T.data();
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     double acc[kShellSumStride] = {0, 0, 0, 0};
-    const std::size_t ply_row = static_cast<std::size_t>(v.ply[i]) * kNumDirections;
-    for (std::uint32_t b = v.row_begin[i]; b < v.row_begin[i + 1]; ++b) {
+    const double* Ti = T + static_cast<std::size_t>(v.ply[i]) * kNumDirections;
+    const std::uint32_t end = v.row_begin[i + 1];
+    for (std::uint32_t b = v.row_begin[i]; b < end; ++b) {
       if (v.state[b] != kIntact) continue;
       const int d = v.direction[b];
-      const double half = half_of(i, b);
-      const int s = kDirections[d].shell;
+      const double half = half_of(i, b, d);
+      const int s = dt.shell[d];
       acc[2 * s] += half;
-      acc[2 * s + 1] += c.T[ply_row + d] * half;
+      acc[2 * s + 1] += Ti[d] * half;
     }
     for (int k = 0; k < kShellSumStride; ++k) sums[kShellSumStride * i + k] = acc[k];
   }
 }
-}  // namespace
 
-void compute_shell_sums(const LatticeView& v, const double* u, double* sums) {
-  accumulate_shell_sums(v, sums, [&](std::size_t i, std::uint32_t b) { return 0.5 * geometry(v, i, b, u).elongation; });
+// Pass 2 for one particle. One square root and one division per bond end: f += (F / l) r with
+// r = ξ + η (the unit vector is never formed). Nonlocal = false (every T = 0) drops the shell-sum
+// terms and their loads entirely. The bond ends of a row are independent until the three sums, so
+// the out-of-order core overlaps the square roots and divisions of consecutive ends; a variant that
+// staged the row into local arrays and ran sqrtpd/divpd on pairs of ends (SSE2) executed more
+// instructions and was measured slower (docs/performance.md, "Optimisation log").
+template <bool Nonlocal>
+inline void particle_force(const LatticeView& v, const DirectionTable& dt, const double* __restrict u,
+                           const double* __restrict sums, std::size_t i, double* __restrict f) {
+  const double* __restrict k = v.constants->k.data();
+  const double* __restrict T = v.constants->T.data();
+  const std::uint8_t* __restrict ply = v.ply;
+  const std::int32_t* __restrict neighbour = v.neighbour;
+  const std::uint8_t* __restrict direction = v.direction;
+  const std::uint8_t* __restrict state = v.state;
+  const double* __restrict ki = k + static_cast<std::size_t>(ply[i]) * kNumDirections;
+  const double* __restrict Ti = T + static_cast<std::size_t>(ply[i]) * kNumDirections;
+  const double uix = u[3 * i], uiy = u[3 * i + 1], uiz = u[3 * i + 2];
+  const double* Si = &sums[kShellSumStride * i];
+  double fx = 0, fy = 0, fz = 0;
+  const std::uint32_t end = v.row_begin[i + 1];
+  for (std::uint32_t b = v.row_begin[i]; b < end; ++b) {
+    if (state[b] != kIntact) continue;
+    const auto j = static_cast<std::size_t>(neighbour[b]);
+    const int d = direction[b];
+    const double rx = dt.ox[d] + (u[3 * j] - uix);
+    const double ry = dt.oy[d] + (u[3 * j + 1] - uiy);
+    const double rz = dt.oz[d] + (u[3 * j + 2] - uiz);
+    const double length = std::sqrt(rx * rx + ry * ry + rz * rz);
+    const double elongation = length - dt.rest[d];
+    const double* __restrict kj = k + static_cast<std::size_t>(ply[j]) * kNumDirections;
+    double F;
+    if constexpr (Nonlocal) {
+      const int s = dt.shell[d];
+      const double* Sj = &sums[kShellSumStride * j + 2 * s];
+      const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
+      F = bond_tension(ki[d], kj[d], Ti[d], Tj[d], elongation, Si[2 * s], Si[2 * s + 1], Sj[0], Sj[1]);
+    } else {
+      F = local_tension(ki[d], kj[d], elongation);
+    }
+    const double q = F / length;
+    fx += q * rx;
+    fy += q * ry;
+    fz += q * rz;
+  }
+  f[3 * i] = fx;
+  f[3 * i + 1] = fy;
+  f[3 * i + 2] = fz;
 }
 
-void compute_internal_forces(const LatticeView& v, const double* u, const double* sums, double* f) {
-  const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
-#pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    double fx = 0, fy = 0, fz = 0;
-    for (std::uint32_t b = v.row_begin[i]; b < v.row_begin[i + 1]; ++b) {
-      if (v.state[b] != kIntact) continue;
-      const BondGeometry g = geometry(v, i, b, u);
-      const double F = tension(v, i, b, g.elongation, sums);
-      fx += F * g.unit[0];
-      fy += F * g.unit[1];
-      fz += F * g.unit[2];
-    }
-    f[3 * i] = fx;
-    f[3 * i + 1] = fy;
-    f[3 * i + 2] = fz;
+template <bool Nonlocal>
+void force_pass(const LatticeView& v, const double* u, const double* sums, double* f, const BlockEpilogue* epilogue) {
+  const DirectionTable dt = direction_table(*v.constants);
+  const std::size_t n = v.num_particles;
+  const auto blocks = static_cast<std::ptrdiff_t>((n + core::kReductionBlock - 1) / core::kReductionBlock);
+#pragma omp parallel for schedule(static) if (static_cast<std::ptrdiff_t>(n) > core::kParallelMinParticles)
+  for (std::ptrdiff_t blk = 0; blk < blocks; ++blk) {
+    const std::size_t lo = static_cast<std::size_t>(blk) * core::kReductionBlock;
+    const std::size_t hi = std::min(n, lo + core::kReductionBlock);
+    for (std::size_t i = lo; i < hi; ++i) particle_force<Nonlocal>(v, dt, u, sums, i, f);
+    if (epilogue && epilogue->call) epilogue->call(epilogue->context, lo, hi);
   }
 }
 
-void internal_forces(const LatticeView& v, const double* u, double* sums, double* f) {
+void shell_sums_pass(const LatticeView& v, const double* u, double* sums) {
+  const DirectionTable dt = direction_table(*v.constants);
+  accumulate_shell_sums(v, dt, sums, [&](std::size_t i, std::uint32_t b, int d) {
+    const auto j = static_cast<std::size_t>(v.neighbour[b]);
+    const double rx = dt.ox[d] + (u[3 * j] - u[3 * i]);
+    const double ry = dt.oy[d] + (u[3 * j + 1] - u[3 * i + 1]);
+    const double rz = dt.oz[d] + (u[3 * j + 2] - u[3 * i + 2]);
+    return 0.5 * (std::sqrt(rx * rx + ry * ry + rz * rz) - dt.rest[d]);
+  });
+}
+
+void both_passes(const LatticeView& v, const double* u, double* sums, double* f, const BlockEpilogue* epilogue,
+                 bool zero_sums) {
   if (v.constants->nonlocal) {
-    compute_shell_sums(v, u, sums);
+    shell_sums_pass(v, u, sums);
+    force_pass<true>(v, u, sums, f, epilogue);
   } else {
     // Every T is zero (Cauchy material): W = 0 and S never multiplies anything, so pass 1 is
     // skipped; zero sums keep the energy and stress formulas exact.
-    std::fill(sums, sums + kShellSumStride * v.num_particles, 0.0);
+    if (zero_sums) std::fill(sums, sums + kShellSumStride * v.num_particles, 0.0);
+    force_pass<false>(v, u, sums, f, epilogue);
   }
-  compute_internal_forces(v, u, sums, f);
+}
+
+}  // namespace
+
+void compute_shell_sums(const LatticeView& v, const double* u, double* sums) { shell_sums_pass(v, u, sums); }
+
+void compute_internal_forces(const LatticeView& v, const double* u, const double* sums, double* f) {
+  // The general kernel: it reads the shell sums it is given, whatever the constants say.
+  force_pass<true>(v, u, sums, f, nullptr);
+}
+
+void internal_forces(const LatticeView& v, const double* u, double* sums, double* f) {
+  both_passes(v, u, sums, f, nullptr, true);
+}
+
+void internal_forces(const LatticeView& v, const double* u, double* sums, double* f, const BlockEpilogue& epilogue) {
+  both_passes(v, u, sums, f, &epilogue, false);
 }
 
 namespace {
@@ -172,7 +266,7 @@ void apply_tangent(const LatticeView& v, const double* u, const double* sums, co
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
   const auto& c = *v.constants;
   // Pass 1': directional derivatives of S and W.
-  accumulate_shell_sums(v, dsums, [&](std::size_t i, std::uint32_t b) {
+  accumulate_shell_sums(v, direction_table(c), dsums, [&](std::size_t i, std::uint32_t b, int) {
     const auto j = static_cast<std::size_t>(v.neighbour[b]);
     const BondGeometry g = geometry(v, i, b, u);
     return 0.5 * (g.unit[0] * (p[3 * j] - p[3 * i]) + g.unit[1] * (p[3 * j + 1] - p[3 * i + 1]) +

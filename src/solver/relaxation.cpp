@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "lpm/core/error.hpp"
@@ -23,16 +24,12 @@ DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view, const load
       boundary_(boundary),
       n_(view.num_particles),
       mass_(3 * n_),
+      inverse_mass_(3 * n_),
       velocity_(3 * n_),
       force_(3 * n_),
       residual_(3 * n_),
-      previous_residual_(3 * n_),
       shell_sums_(forces::kShellSumStride * n_),
-      cg_direction_(3 * n_),
-      cg_product_(3 * n_),
-      cg_step_(3 * n_),
-      direction_sums_(forces::kShellSumStride * n_),
-      sums_(n_),
+      block_sums_((n_ + core::kReductionBlock - 1) / core::kReductionBlock),
       dots_(n_) {
   double k_max = 0;
   for (double k : view.constants->k) k_max = std::max(k_max, std::abs(k));
@@ -90,8 +87,20 @@ void DynamicRelaxation::update_masses() {
     // reference directions (fragments, large deformation), and a component with no stiffness in
     // the reference state must not get a zero mass.
     const double bound = (!frozen_.empty() && frozen_[i]) ? 0.0 : std::max({row[0], row[1], row[2]});
-    for (int a = 0; a < 3; ++a) mass_[3 * i + a] = 0.25 * kMassSafety * bound;
+    const double mass = 0.25 * kMassSafety * bound;
+    for (int a = 0; a < 3; ++a) {
+      mass_[3 * i + a] = mass;
+      inverse_mass_[3 * i + a] = mass > 0 ? 1.0 / mass : 0.0;
+    }
   }
+}
+
+void DynamicRelaxation::allocate_newton_work() {
+  if (!cg_direction_.empty() || n_ == 0) return;
+  cg_direction_.assign(3 * n_, 0.0);
+  cg_product_.assign(3 * n_, 0.0);
+  cg_step_.assign(3 * n_, 0.0);
+  direction_sums_.assign(forces::kShellSumStride * n_, 0.0);
 }
 
 void DynamicRelaxation::set_frozen(std::vector<std::uint8_t> frozen) {
@@ -107,8 +116,59 @@ void DynamicRelaxation::evaluate(const std::vector<double>& u, double load_facto
   const auto m = static_cast<std::ptrdiff_t>(3 * n_);
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
   for (std::ptrdiff_t k = 0; k < m; ++k) {
-    residual_[k] = (kind[k] == loading::kFree && mass_[k] > 0) ? force_[k] + load_factor * fext[k] : 0.0;
+    residual_[k] = (kind[k] == loading::kFree && inverse_mass_[k] > 0) ? force_[k] + load_factor * fext[k] : 0.0;
   }
+}
+
+namespace {
+// ADR's per-step work on one block of particles, fused into the force pass (forces::BlockEpilogue):
+// the residual r = f + λ f_ext on free DOFs and the step's reduction
+//   [0] ‖r‖², [1] ‖reactions‖², [2] ‖applied‖², [3] uᵀ K̃ u, [4] uᵀu
+// (K̃ = the diagonal stiffness estimate −Δr/(m v) of the Rayleigh quotient for the damping). The
+// previous r is read from `residual` before it is overwritten. Per-block partials added in block
+// order afterwards: bitwise independent of the thread count.
+struct AdrBlock {
+  const std::uint8_t* kind;
+  const double *applied, *inverse_mass, *velocity, *u, *force;
+  double* residual;
+  std::array<double, 5>* partial;
+  double load_factor;
+  bool first;
+
+  static void run(void* self, std::size_t lo, std::size_t hi) {
+    const auto& c = *static_cast<const AdrBlock*>(self);
+    std::array<double, 5> acc{};
+    for (std::size_t k = 3 * lo; k < 3 * hi; ++k) {
+      if (c.kind[k] == loading::kPrescribed) {
+        acc[1] += c.force[k] * c.force[k];
+        c.residual[k] = 0.0;
+        continue;
+      }
+      const double fa = c.load_factor * c.applied[k];
+      const double r = c.inverse_mass[k] > 0 ? c.force[k] + fa : 0.0;
+      acc[0] += r * r;
+      acc[2] += fa * fa;
+      if (!c.first && c.velocity[k] != 0.0) {
+        const double stiffness = -(r - c.residual[k]) * c.inverse_mass[k] / c.velocity[k];
+        acc[3] += c.u[k] * stiffness * c.u[k];
+        acc[4] += c.u[k] * c.u[k];
+      }
+      c.residual[k] = r;
+    }
+    c.partial[lo / core::kReductionBlock] = acc;
+  }
+};
+}  // namespace
+
+std::array<double, 5> DynamicRelaxation::evaluate_adr(const std::vector<double>& u, double load_factor, bool first) {
+  AdrBlock block{boundary_.dof_kind.data(), boundary_.applied_force.data(), inverse_mass_.data(), velocity_.data(),
+                 u.data(), force_.data(), residual_.data(), block_sums_.data(), load_factor, first};
+  forces::internal_forces(view_, u.data(), shell_sums_.data(), force_.data(), forces::BlockEpilogue{&AdrBlock::run, &block});
+  ++force_evaluations_;
+  std::array<double, 5> total{};
+  for (const auto& p : block_sums_)
+    for (int k = 0; k < 5; ++k) total[k] += p[k];
+  return total;
 }
 
 void DynamicRelaxation::set_prescribed(std::vector<double>& u, double load_factor) const {
@@ -125,11 +185,14 @@ RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_fac
   set_prescribed(u, load_factor);
   reference_floor_ = settings.reference_floor;
   if (settings.method == Method::newton_pcg) {
+    allocate_newton_work();
     RelaxationStats stats;
     if (relax_newton_pcg(u, load_factor, settings, progress, stats)) return stats;
-    // Negative curvature: continue from where Newton got to with ADR (always stable).
+    // Negative curvature or a stalled Newton iteration: continue from where Newton got to with ADR
+    // (always stable, needs no definiteness), with the rest of the iteration budget.
     auto adr = relax_adr(u, load_factor, settings, progress, stats.iterations);
     adr.newton_steps = stats.newton_steps;
+    adr.newton_stalled = stats.newton_stalled;
     adr.fell_back_to_adr = true;
     return adr;
   }
@@ -160,7 +223,10 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
   auto& p = cg_direction_;
   auto& q = cg_product_;
   auto& x = cg_step_;
-  auto free = [&](std::size_t k) { return kind[k] == loading::kFree && mass_[k] > 0; };
+  const auto& inverse_mass = inverse_mass_;
+  auto free = [&](std::size_t k) { return kind[k] == loading::kFree && inverse_mass[k] > 0; };
+  double previous_residual = std::numeric_limits<double>::infinity();
+  int slow_steps = 0;
   for (int newton = 0;; ++newton) {
     evaluate(u, load_factor);
     ++stats.iterations;
@@ -174,7 +240,16 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
       stats.converged = true;
       return true;
     }
-    if (stats.iterations >= settings.max_iterations || newton >= 50) return true;  // reported as not converged
+    if (stats.iterations >= settings.max_iterations) return true;  // reported as not converged
+    // Stall: near the round-off floor of the residual (or far from the solution) Newton steps stop
+    // paying; ADR takes over instead of giving up with iterations left (which the caller would
+    // report as "did not converge in max_iterations").
+    slow_steps = residual > 0.5 * previous_residual ? slow_steps + 1 : 0;
+    previous_residual = residual;
+    if (newton >= settings.max_newton_steps || slow_steps >= 2) {
+      stats.newton_stalled = true;
+      return false;
+    }
     // PCG for K·x = r with the Gerschgorin masses as the (Jacobi-like) preconditioner; r is kept in residual_.
     const double target = 0.5 * settings.tolerance * reference;
     auto init = dots_([&](std::size_t i, std::array<double, 3>& acc) {
@@ -184,7 +259,7 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
           p[k] = 0;
           continue;
         }
-        p[k] = residual_[k] / mass_[k];
+        p[k] = residual_[k] * inverse_mass[k];
         acc[0] += residual_[k] * p[k];
       }
     });
@@ -207,7 +282,7 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
           if (!free(k)) continue;
           x[k] += alpha * p[k];
           residual_[k] -= alpha * q[k];
-          acc[0] += residual_[k] * residual_[k] / mass_[k];
+          acc[0] += residual_[k] * residual_[k] * inverse_mass[k];
           acc[1] += residual_[k] * residual_[k];
         }
       });
@@ -223,7 +298,7 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
       rz = upd[0];
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
       for (std::ptrdiff_t k = 0; k < m; ++k)
-        if (free(static_cast<std::size_t>(k))) p[k] = residual_[k] / mass_[k] + beta * p[k];
+        if (free(static_cast<std::size_t>(k))) p[k] = residual_[k] * inverse_mass[k] + beta * p[k];
     }
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < m; ++k) u[k] += x[k];
@@ -234,33 +309,15 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
                                              const RelaxationSettings& settings, const ProgressCallback& progress,
                                              std::int64_t iterations_so_far) {
   const auto& kind = boundary_.dof_kind;
-  const auto& fext = boundary_.applied_force;
   const auto m = static_cast<std::ptrdiff_t>(3 * n_);
   std::fill(velocity_.begin(), velocity_.end(), 0.0);
 
   RelaxationStats stats;
   double initial_residual = -1;
   for (std::int64_t iter = iterations_so_far;; ++iter) {
-    evaluate(u, load_factor);
-    // One fixed-order reduction for everything this step needs:
-    // [0] ‖r‖², [1] ‖reactions‖², [2] ‖applied‖², [3] uᵀ K̃ u, [4] uᵀu (Rayleigh quotient for damping).
+    // Forces, residual and the step's one fixed-order reduction in one pass (evaluate_adr).
     const bool first = iter == iterations_so_far;
-    const auto totals = sums_([&](std::size_t i, std::array<double, 5>& acc) {
-      for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
-        if (kind[k] == loading::kPrescribed) {
-          acc[1] += force_[k] * force_[k];
-          continue;
-        }
-        const double fa = load_factor * fext[k];
-        acc[0] += residual_[k] * residual_[k];
-        acc[2] += fa * fa;
-        if (!first && velocity_[k] != 0.0) {
-          const double stiffness = -(residual_[k] - previous_residual_[k]) / (mass_[k] * velocity_[k]);
-          acc[3] += u[k] * stiffness * u[k];
-          acc[4] += u[k] * u[k];
-        }
-      }
-    });
+    const auto totals = evaluate_adr(u, load_factor, first);
     const double residual = std::sqrt(totals[0]);
     const double reference = std::max({std::sqrt(totals[1]), std::sqrt(totals[2]), force_scale_, settings.reference_floor});
     stats.iterations = iter;
@@ -297,12 +354,18 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
     if (!first && totals[4] > 0 && totals[3] > 0) damping = std::min(2.0 * std::sqrt(totals[3] / totals[4]), 1.99);
     const double a = first ? 0.0 : (2.0 - damping) / (2.0 + damping);
     const double b = first ? 0.5 : 2.0 / (2.0 + damping);
-#pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
+    double* __restrict v = velocity_.data();
+    double* __restrict x = u.data();
+    const double* __restrict r = residual_.data();
+    const double* __restrict w = inverse_mass_.data();
+    const std::uint8_t* __restrict kd = kind.data();
+#pragma omp parallel for simd schedule(static) if (m > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < m; ++k) {
-      if (kind[k] == loading::kPrescribed || mass_[k] <= 0) continue;
-      velocity_[k] = a * velocity_[k] + b * residual_[k] / mass_[k];
-      u[k] += velocity_[k];
-      previous_residual_[k] = residual_[k];
+      // Prescribed and massless DOFs keep v = 0 and u unchanged (r = 0 there as well).
+      const bool moves = kd[k] != loading::kPrescribed && w[k] > 0;
+      const double vk = a * v[k] + b * (r[k] * w[k]);
+      v[k] = moves ? vk : v[k];
+      x[k] = moves ? x[k] + vk : x[k];
     }
   }
 }

@@ -140,3 +140,67 @@ TEST_CASE("fictitious masses bound the stiffness: an undamped step never grows t
   CHECK(lambda > 1.0);  // the bound is not absurdly loose
   CHECK(lambda <= 4.0);
 }
+
+TEST_CASE("newton-pcg: a stalled Newton iteration hands over to ADR instead of stopping with iterations left") {
+  // Regression: Newton steps were capped at 50 and the solver then returned "not converged" with
+  // most of max_iterations unused, which the run driver reported as "did not converge in
+  // max_iterations iterations". Now a stall (or the cap) continues with ADR from Newton's state.
+  PatchProblem p(kIM7);
+  solver::DynamicRelaxation relax(p.model.view(), p.model.boundary);
+  const std::size_t dofs = 3 * p.model.particles.size();
+  solver::RelaxationSettings settings;
+  settings.method = solver::Method::newton_pcg;
+
+  SUBCASE("the step cap is reached: ADR finishes and converges") {
+    settings.tolerance = 1e-10;
+    settings.max_newton_steps = 1;  // one Newton step cannot reach 1e-10 from rest
+    std::vector<double> u(dofs, 0.0);
+    const auto stats = relax.relax(u, 1.0, settings);
+    CHECK(stats.converged);
+    CHECK(stats.newton_stalled);
+    CHECK(stats.fell_back_to_adr);
+    CHECK(stats.newton_steps == 1);
+    CHECK(stats.residual <= settings.tolerance * stats.reference);
+    // Same equilibrium as plain ADR, to the tolerance.
+    std::vector<double> v(dofs, 0.0);
+    solver::RelaxationSettings adr = settings;
+    adr.method = solver::Method::adr;
+    REQUIRE(relax.relax(v, 1.0, adr).converged);
+    double diff = 0, scale = 0;
+    for (std::size_t k = 0; k < dofs; ++k) diff = std::max(diff, std::abs(u[k] - v[k])), scale = std::max(scale, std::abs(v[k]));
+    CHECK(diff < 1e-7 * scale);
+  }
+
+  SUBCASE("Newton stalls on its own floor, ADR goes below it") {
+    // Measured: Newton-PCG stops gaining (the recursively updated CG residual drifts from the true
+    // one) well above the floor ADR reaches on this block; before, this ended "not converged".
+    settings.tolerance = 1e-18;
+    settings.max_iterations = 20000;
+    std::vector<double> u(dofs, 0.0);
+    const auto stats = relax.relax(u, 1.0, settings);
+    MESSAGE("Newton steps " << stats.newton_steps << ", iterations " << stats.iterations << ", relative residual "
+                            << stats.residual / stats.reference);
+    CHECK(stats.newton_stalled);
+    CHECK(stats.fell_back_to_adr);
+    CHECK(stats.newton_steps < 50);  // detected as a stall, not by the cap
+    CHECK(stats.converged);
+    CHECK(stats.iterations < settings.max_iterations);
+  }
+
+  SUBCASE("an unreachable tolerance: not converged only once max_iterations are used") {
+    settings.tolerance = 0;  // nothing but an exactly zero residual would do
+    settings.max_iterations = 3000;
+    std::vector<double> u(dofs, 0.0);
+    const auto stats = relax.relax(u, 1.0, settings);
+    CHECK_FALSE(stats.converged);
+    CHECK(stats.fell_back_to_adr);  // a stall, or CG meeting a zero curvature on a vanishing residual
+    CHECK(stats.iterations >= settings.max_iterations);  // so "did not converge in max_iterations" is true
+    double worst = 0, scale = 0;
+    for (std::size_t i = 0; i < p.model.particles.size(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        worst = std::max(worst, std::abs(u[3 * i + a] - p.exact(i, a)));
+        scale = std::max(scale, std::abs(p.exact(i, a)));
+      }
+    CHECK(worst < 1e-9 * scale);  // and the state is still the equilibrium to round-off
+  }
+}

@@ -16,10 +16,13 @@ inline double bond_elongation(const double* xi, double eta_x, double eta_y, doub
   return length - rest_length;
 }
 
+/// The local part of the tension of bond ij: ¼(kⁱ + kʲ) ΔL (all of it when every T = 0).
+inline double local_tension(double k_i, double k_j, double elongation) { return 0.25 * (k_i + k_j) * elongation; }
+
 /// Tension of bond ij: ∂E/∂ΔL_ij with each end's own constants and shell sums S, W.
 inline double bond_tension(double k_i, double k_j, double T_i, double T_j, double elongation, double S_i,
                            double W_i, double S_j, double W_j) {
-  return 0.25 * (k_i + k_j) * elongation + 0.25 * (T_i * S_i + W_i + T_j * S_j + W_j);
+  return local_tension(k_i, k_j, elongation) + 0.25 * (T_i * S_i + W_i + T_j * S_j + W_j);
 }
 
 /// Energy of one particle's shell: ½ Σ k δl² + ½ W S with δl = ΔL/2 (Σ k δl² accumulated by the caller).

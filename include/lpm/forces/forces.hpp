@@ -34,8 +34,25 @@ void compute_shell_sums(const LatticeView& view, const double* displacement, dou
 void compute_internal_forces(const LatticeView& view, const double* displacement, const double* shell_sums,
                              double* force);
 
-/// Both passes.
+/// Both passes (pass 1 only when the view's constants are nonlocal; otherwise the shell sums are
+/// set to zero, which keeps the energy and stress formulas exact).
 void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums, double* force);
+
+/// Work fused into the force pass: `call(context, lo, hi)` runs once for every block of particles
+/// [lo, hi) = [b·core::kReductionBlock, min(n, (b+1)·core::kReductionBlock)), right after the forces
+/// of the block are final, on the thread that computed them (so f is still in cache). Blocks are
+/// the fixed blocks of core::FixedOrderSum: per-block partial sums written there and added in block
+/// order afterwards are bitwise independent of the thread count.
+struct BlockEpilogue {
+  void (*call)(void* context, std::size_t lo, std::size_t hi) = nullptr;
+  void* context = nullptr;
+};
+
+/// Both passes, with `epilogue` fused into pass 2. Unlike the overload above, a Cauchy view leaves
+/// `shell_sums` untouched: the caller keeps them zero (a solver's sums are zero from construction),
+/// which saves rewriting 32 B of zeros per particle per evaluation.
+void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums, double* force,
+                     const BlockEpilogue& epilogue);
 
 /// Total strain energy E = Σ_p Σ_s U_p,s (THEORY.md §2), fixed-order sum. Needs the shell sums.
 double strain_energy(const LatticeView& view, const double* displacement, const double* shell_sums);

@@ -2,6 +2,7 @@
 // Adaptive dynamic relaxation (Underwood; Kilic & Madenci 2010) with Gerschgorin fictitious
 // masses that include the nonlocal couplings (THEORY.md §8) and ONE global damping coefficient
 // from a fixed-order reduction, so results do not depend on the thread count.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -27,6 +28,10 @@ struct RelaxationSettings {
   /// Lower bound of the force scale the residual is compared with: after the peak, reactions fall
   /// towards zero and a purely relative test would demand ever more digits of nothing.
   double reference_floor = 0;
+  /// Newton-PCG: at most this many Newton steps; a step that does not halve the residual twice in a
+  /// row also counts as a stall. On a stall ADR finishes from Newton's last state with the rest of
+  /// the iteration budget (so "not converged" always means max_iterations were used).
+  int max_newton_steps = 50;
 };
 
 struct RelaxationStats {
@@ -37,6 +42,9 @@ struct RelaxationStats {
   bool interrupted = false;  // stopped by settings.stop
   std::int64_t newton_steps = 0;
   bool fell_back_to_adr = false;
+  /// Newton-PCG only: Newton stopped making progress (the residual did not halve in a step, or
+  /// the step cap was reached) and ADR finished from its last state.
+  bool newton_stalled = false;
 };
 
 /// Called every `progress_every` iterations with (iteration, residual / reference).
@@ -59,12 +67,17 @@ class DynamicRelaxation {
   /// Internal forces, shell sums at the last evaluated state (the equilibrium after relax()).
   const std::vector<double>& internal_force() const { return force_; }
   const std::vector<double>& shell_sums() const { return shell_sums_; }
+  /// Fictitious masses (3 per particle; 0 = frozen) and their inverses (0 where the mass is 0).
   const std::vector<double>& masses() const { return mass_; }
+  const std::vector<double>& inverse_masses() const { return inverse_mass_; }
   /// Total force evaluations so far.
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
  private:
   void evaluate(const std::vector<double>& u, double load_factor);  // forces + residual
+  /// ADR: forces with the residual and this step's fixed-order reduction fused into the force pass.
+  std::array<double, 5> evaluate_adr(const std::vector<double>& u, double load_factor, bool first);
+  void allocate_newton_work();
   void set_prescribed(std::vector<double>& u, double load_factor) const;
   RelaxationStats relax_adr(std::vector<double>& u, double load_factor, const RelaxationSettings& settings,
                             const ProgressCallback& progress, std::int64_t iterations_so_far);
@@ -77,9 +90,12 @@ class DynamicRelaxation {
   forces::LatticeView view_;
   const loading::Boundary& boundary_;
   std::size_t n_;
-  std::vector<double> mass_, velocity_, force_, residual_, previous_residual_, shell_sums_;
-  std::vector<double> cg_direction_, cg_product_, cg_step_, direction_sums_;  // Newton–PCG work arrays
-  core::FixedOrderSum<5> sums_;
+  // ADR state. residual_ holds r of the last evaluation; ADR's fused pass reads the previous r from
+  // it (damping estimate) before overwriting it, so no separate previous-residual array is needed.
+  std::vector<double> mass_, inverse_mass_, velocity_, force_, residual_, shell_sums_;
+  // Newton–PCG work arrays, allocated on first use (ADR runs never pay their 104 B per particle).
+  std::vector<double> cg_direction_, cg_product_, cg_step_, direction_sums_;
+  std::vector<std::array<double, 5>> block_sums_;  // per-block partial sums of ADR's fused pass
   core::FixedOrderSum<3> dots_;
   std::int64_t force_evaluations_ = 0;
   double force_scale_ = 0;
