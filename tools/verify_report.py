@@ -472,7 +472,7 @@ def speed_plots(sp, img: Path):
             ax.plot([r["tolerance"] for r in ok if r is not ref],
                     [max(abs(100 * (r[vkey] / ref[vkey] - 1)), 1e-7) for r in ok if r is not ref], "o:", color=c,
                     mfc="white")
-            axs[2].plot([r["tolerance"] for r in ok], [r["wall"] for r in ok], "o-" if problem == "plate" else "s--",
+            axs[2].plot([r["tolerance"] for r in ok], [r["iterations"] for r in ok], "o-" if problem == "plate" else "s--",
                         color=c, label=f"{'plate' if problem == 'plate' else 'coupon'}, {ok[0]['level']}, {solver}")
         for ax, t in ((axs[0], f"plate S = {sp['meta']['plate']['S']}: w̄"), (axs[1], "[0/90]s coupon: E_gauge vs CLT")):
             ax.set_xscale("log")
@@ -484,11 +484,11 @@ def speed_plots(sp, img: Path):
             lv = [r for rs in tol.values() for r in rs if (r["problem"] == "plate") == t.startswith("plate")][0]["level"]
             ax.set_title(f"{t} at {lv}", fontsize=9)
         axs[2].set_xscale("log")
-        axs[2].set_yscale("log")
         axs[2].invert_xaxis()
         axs[2].grid(True, which="both", alpha=0.25)
         axs[2].set_xlabel("solver.tolerance")
-        axs[2].set_ylabel("wall time, s")
+        axs[2].set_ylabel("iterations")
+        axs[2].set_title("iterations (newton-pcg: CG iterations, each ≈ 4 ADR steps' work); wall times: table", fontsize=8)
         axs[2].legend(fontsize=7)
         from matplotlib.lines import Line2D
         handles = []
@@ -545,7 +545,10 @@ def speed_section(sp):
         "not pass/fail criteria**; repeated runs of the same case varied by up to the factor shown in the \"spread\" column "
         "(and by 2–3× between sessions, docs/fe_reference.md).")
     add("")
-    add(f"* **lpm-dr**: `--threads {m['threads_lpm']}`, `OMP_WAIT_POLICY=passive` (see the spinning run below), both "
+    shas = sorted({r["binary_sha256"][:12] for r in sp["rows"] + sp["tolerance"] if r.get("binary_sha256")})
+    add(f"* **lpm-dr** (build/release/lpm-dr, sha256 {', '.join(shas)}…"
+        f"{'' if len(shas) == 1 else ' — more than one binary: rerun with --force'}): "
+        f"`--threads {m['threads_lpm']}`, `OMP_WAIT_POLICY=passive` (see the spinning run below), both "
         "solvers (`adr`, the default, and `newton-pcg`), tolerance 10⁻⁶, full plates (a quarter model is not exact in the "
         "lattice, §3) and the full coupon. Runs with fewer than 8192 particles run on one thread whatever `--threads` says "
         "(the engine's parallel threshold): the plate at 2 layers/ply.")
@@ -553,7 +556,9 @@ def speed_section(sp):
         f"`OMP_NUM_THREADS = CCX_NPROC_EQUATION_SOLVER = CCX_NPROC_STIFFNESS = CCX_NPROC_RESULTS = {m['threads_ccx']}` "
         f"(the ccx log confirms \"Using up to {m['threads_ccx']} cpu(s) for spooles\"). Two models of each problem: the "
         "quarter model (exact by symmetry for the FE, what an analyst would run) and the full model (lpm-dr's domain, 4× "
-        "the unknowns; same element size, the same answers to all printed digits).")
+        "the unknowns; same element size, the same answers to all printed digits). Multithreaded SPOOLES needs more "
+        "memory than the serial one: in a side test before this run the quarter n12_z3 plate peaked at 224 MB with 2 "
+        "threads and 141 MB with 1 (wall time about the same at that size).")
     add("* **Wall time**: `time.perf_counter` around the whole process (input, model set-up, solve, output), for both "
         "codes. **CPU time**: user + system of the process (`/usr/bin/time -v`); it is less sensitive to the load than "
         "the wall time. **Memory**: peak resident set size of the process (`/usr/bin/time -v`, \"Maximum resident set "
@@ -601,7 +606,9 @@ def speed_section(sp):
                 f"{r['cpu']:.2f} | {r['rss_mb']:.0f} | {r['load']:.1f} | {r['E_gauge']:.0f} | {e(r['E_err'])} | "
                 f"{e(100 * (r['E_gauge'] / e3d - 1), 3)} | {e(r['Fu_err_fe'], 3)} |")
     add("")
-    add(f"ccx 3D reference: E_gauge of the finest quarter mesh of this run, {e3d:.0f} MPa; \"F/u vs ccx finest\": "
+    add("ccx levels: nxX_nyY_zZ = X × Y elements over the full specimen, Z element layers per ply; _q: the quarter "
+        "model (X × Y/2 elements, half the plies). "
+        f"ccx 3D reference: E_gauge of the finest quarter mesh of this run, {e3d:.0f} MPa; \"F/u vs ccx finest\": "
         "against the 100×24×4 quarter mesh of docs/fe_reference.md, F/u = 22644.7 N/mm.")
     add("")
     # equal accuracy
@@ -665,7 +672,8 @@ def speed_section(sp):
                     mit = re.search(r"did not converge in (\d+) iterations", msg)
                     why = (f"not reached: stalled at relative residual {float(mres.group(1)):.2g}" if mres else
                            f"failed (exit {r['rc']})")
-                    add(f"| {pname} | {solver} | {r['tolerance']:.0e} | {'> ' + mit.group(1) if mit else ''} | "
+                    its = ("> " + mit.group(1) if mit else "") if solver == "adr" else "stalled"
+                    add(f"| {pname} | {solver} | {r['tolerance']:.0e} | {its} | "
                         f"{r['wall']:.2f} | {r['cpu']:.2f} | {why} | | |")
                     continue
                 se = 100 * (r[vkey] / ref[vkey] - 1)
@@ -769,15 +777,15 @@ def speed_findings(sp):
             r6 = [r for r in ok if r["tolerance"] == 1e-6]
             r4 = [r for r in ok if r["tolerance"] == 1e-4]
             if r6:
-                parts.append(f"{pn} {solver}: {loose['tolerance']:.0e} ({loose['wall']:.1f} s against {r6[0]['wall']:.1f} s "
-                             "at 10⁻⁶)")
+                parts.append(f"{pn} {solver}: {loose['tolerance']:.0e} ({loose['iterations']} iterations, {loose['wall']:.1f} s, "
+                             f"against {r6[0]['iterations']}, {r6[0]['wall']:.1f} s at 10⁻⁶)")
                 at6.append(f"{pn} {solver} {serr[1e-6]:.1e} %")
             if solver == "adr":
                 rs = [serr[t] / 100 / t for t in (1e-3, 1e-4, 1e-5) if t in serr]
                 if rs:
                     ratios.append(f"{min(rs):.1f}–{max(rs):.1f} times the tolerance on the {pn}")
                 if r4 and r6:
-                    savings.append(100 * (1 - r4[0]["wall"] / r6[0]["wall"]))
+                    savings.append(100 * (1 - r4[0]["iterations"] / r6[0]["iterations"]))
             for r in rows:
                 if r.get("rc", 0) != 0:
                     import re
@@ -793,11 +801,13 @@ def speed_findings(sp):
             "discretisation error at that resolution: " + "; ".join(parts) + ". The same tolerance does not mean the "
             "same solver error for the two solvers: ADR's relative solver error is " + " and ".join(ratios) + ", "
             "decade by decade; Newton-PCG's is far smaller (its last Newton step overshoots the tolerance). ADR's "
-            "iterations grow by a roughly constant number per decade, so 10⁻⁴ instead of 10⁻⁶ saved "
-            + (f"{min(savings):.0f}–{max(savings):.0f} %" if savings else "?") + " of the wall time. Solver error at the "
+            "iterations grow by a roughly constant number per decade, so 10⁻⁴ instead of 10⁻⁶ saves "
+            + (f"{min(savings):.0f}–{max(savings):.0f} %" if savings else "?") + " of the iterations (the wall times of "
+            "these few-second runs are within the load noise). Solver error at the "
             "default 10⁻⁶: " + ", ".join(at6) + f". {smallest:.0e} was "
             + (f"not reached by {', '.join(st)}: the residual stops decreasing just above it (the ADR run then ends "
-               "at solver.max_iterations, the Newton-PCG one when its iterations stall, with the same message)"
+               "at solver.max_iterations, the Newton-PCG one as soon as its iterations stall, yet with the same "
+               "message \"did not converge in <max_iterations> iterations\")"
                if st else "reached by every run")
             + (f", but was by {', '.join(rc)}" if st and rc else "") + ".")
     L.append(
