@@ -539,14 +539,17 @@ def speed_section(sp):
     add(f"The Pagano plate [{ang}] S = {m['plate']['S']} and the [0/90]s coupon, solved by lpm-dr at several "
         "resolutions and by CalculiX (C3D20R, the models of docs/fe_reference.md) at several mesh densities, **in one "
         f"run of `tools/verify --only speed` on this machine** ({m['start']} – {m['end']}; {m['cores']} cores, {m['cpu']}, "
-        "shared with other jobs). The runs of the two codes were interleaved (smallest level of every series first) so "
+        "shared with other jobs)" + (f"; {m['cached_cases']} of the {m['cases']} cases were taken from the cache of an earlier "
+        "run (rerun with --force for one run)" if 0 < m.get("cached_cases", 0) < m.get("cases", 0) else "") + ". The runs "
+        "of the two codes were interleaved (smallest level of every series first) so "
         f"that the background load hit both alike. Load average (1 min) over the runs: {_load_range(sp)}; `uptime` at the "
         f"start: `{m['uptime_start']}`, at the end: `{m['uptime_end']}`. **Timings are measurements on a loaded machine, "
         "not pass/fail criteria**; repeated runs of the same case varied by up to the factor shown in the \"spread\" column "
         "(and by 2–3× between sessions, docs/fe_reference.md).")
     add("")
     shas = sorted({r["binary_sha256"][:12] for r in sp["rows"] + sp["tolerance"] if r.get("binary_sha256")})
-    add(f"* **lpm-dr** (build/release/lpm-dr, sha256 {', '.join(shas)}…"
+    built = f", built {m['binary_mtime']}" if m.get("binary_mtime") else ""
+    add(f"* **lpm-dr** (build/release/lpm-dr, sha256 {', '.join(shas)}…{built}"
         f"{'' if len(shas) == 1 else ' — more than one binary: rerun with --force'}): "
         f"`--threads {m['threads_lpm']}`, `OMP_WAIT_POLICY=passive` (see the spinning run below), both "
         "solvers (`adr`, the default, and `newton-pcg`), tolerance 10⁻⁶, full plates (a quarter model is not exact in the "
