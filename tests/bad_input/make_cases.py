@@ -180,7 +180,11 @@ case('notch_outside', f, '{case}: specimen.cutouts[0].to: the notch ends outside
 def f(c): c['specimen']['cutouts'] = [{'type': 'notch', 'from': [1, 1.0], 'to': [1, 1.0]}]
 case('notch_zero_length', f, '{case}: specimen.cutouts[0].to: expected an end point different from "from"')
 def f(c): c['specimen']['cutouts'] = [{'type': 'slot', 'center': [2, 1], 'radius': 0.2}]
-case('cutout_type_unknown', f, '{case}: specimen.cutouts[0].type: expected one of "hole", "notch", got the string "slot"')
+case('cutout_type_unknown', f, '{case}: specimen.cutouts[0].type: expected one of "hole", "notch", "delamination", got the string "slot"')
+def f(c): c['specimen']['cutouts'] = [{'type': 'delamination', 'z': 0.3, 'from': [0, 0], 'to': [2.0, 2.0]}]
+case('delamination_not_between_layers', f, '{case}: specimen.cutouts[0].z: expected a plane between two particle layers')
+def f(c): c['specimen']['cutouts'] = [{'type': 'delamination', 'z': 0.5, 'from': [0, 0], 'to': [2.0, 0]}]
+case('delamination_zero_area', f, '{case}: specimen.cutouts[0].to: expected the opposite corner of a rectangle of non-zero area')
 
 # ---- boundary groups -----------------------------------------------------------------------
 def f(c): c['boundary'][1]['region'] = {'box': [[10, 10, 10], [11, 11, 11]]}
