@@ -64,6 +64,9 @@ def main():
     ap.add_argument("--supplement", default=None,
                     help="another mode's bench_lpm JSON: its Newton-PCG vs ADR rows are shown if --lpm has none")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--build-dir", default="build/release", help="build directory the binaries came from (for the flags)")
+    ap.add_argument("--log", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "optimisation_log.json"),
+                    help="hand-kept before/after measurements of the optimisation steps (section 9)")
     a = ap.parse_args()
     lpm = load(a.lpm)
     lmp = load(a.lammps) or {"scenes": [], "notes": []}
@@ -78,7 +81,7 @@ def main():
         commit += f" (+ uncommitted changes in {dirty} file(s) of src/, include/ or CMakeLists.txt)"
     cpu = sh("lscpu | sed -n 's/^Model name: *//p'")
     cxx = sh("c++ --version | head -1")
-    flags = sh("sed -n 's/^CXX_FLAGS = //p' build/release/CMakeFiles/lpm.dir/flags.make")
+    flags = sh(f"sed -n 's/^CXX_FLAGS = //p' {a.build_dir}/CMakeFiles/lpm.dir/flags.make")
     mem = sh("free -g | awk '/Mem:/{print $2}'")
 
     w("# Performance of lpm-dr")
@@ -91,7 +94,9 @@ def main():
       "timing is the median of several repetitions, and every measurement records the *background load* "
       "(cores used by other processes meanwhile, from `/proc/stat`); 2-thread figures taken with a background load "
       "above ~0.3 cores are contaminated and should be re-measured. For comparing kernel variants use the "
-      "instruction counts of section 7 (callgrind; deterministic).")
+      "instruction counts of section 7 (callgrind; deterministic) and the interleaved before/after minima of "
+      "section 9 (the minimum over repetitions is the least contaminated figure; `bench_lpm --json` records it "
+      "as `ns_per_bond_end_min`).")
     w("")
     w("## How to reproduce")
     w("")
@@ -133,8 +138,10 @@ def main():
     # ---------------------------------------------------------------- 1. force kernel
     w("## 1. Force evaluation: `lpm::forces::internal_forces`")
     w("")
-    w("Both passes of one force evaluation (pass 1: shell sums S, W; pass 2: bond tensions and particle forces), "
-      "timed separately per repetition; a homogeneous strain plus a small perturbation, all bonds intact. "
+    w("One force evaluation as the solver runs it: both passes (pass 1: shell sums S, W; pass 2: bond tensions and "
+      "particle forces), timed separately per repetition, or, for the Cauchy material (every T = 0), "
+      "`internal_forces` as a whole (it skips pass 1: *pass 1* = 0 %); a homogeneous strain plus a small "
+      "perturbation, all bonds intact. *ns/bond end min* is the fastest repetition. "
       "*ns/bond end* divides by the bond ends (each bond is stored and evaluated at both ends, twice per pass), "
       "*ns/bond* by the bonds. *GB/s* is the minimum traffic of section 3 divided by the time; *%triad* its "
       "fraction of the STREAM triad measured in the same run with the same threads. *bg* = background load.")
@@ -143,12 +150,14 @@ def main():
     for sc in lpm["scenes"]:
         for f in sc["force"]:
             rows.append([sc["name"], g(sc["particles"]), g(sc["bond_ends"]), f["threads"], f["reps"],
-                         g(1e3 * f["seconds_median"]), g(f["ns_per_bond_end"]), g(f["ns_per_bond"]),
+                         g(1e3 * f["seconds_median"]), g(f["ns_per_bond_end"]),
+                         g(f.get("ns_per_bond_end_min", float("nan"))), g(f["ns_per_bond"]),
                          g(f["ns_per_particle"]),
                          f"{100 * f['pass1_seconds_median'] / (f['pass1_seconds_median'] + f['pass2_seconds_median']):.0f} %",
                          g(f["speedup_vs_1_thread"]), g(f["achieved_Bps_min_model"] / 1e9),
                          f"{100 * f['fraction_of_triad']:.1f} %", g(f["foreign_load_cores"], 2)])
-    w(table(["scene", "particles", "bond ends", "threads", "reps", "ms/eval", "ns/bond end", "ns/bond", "ns/particle",
+    w(table(["scene", "particles", "bond ends", "threads", "reps", "ms/eval", "ns/bond end", "ns/bond end min", "ns/bond",
+             "ns/particle",
              "pass 1", "speed-up", "GB/s", "%triad", "bg"], rows))
     w("")
 
@@ -173,8 +182,9 @@ def main():
     w("")
     w("Expected from the data layout: model = bond table (row_begin 4 + 18 × (neighbour 4 + direction 1 + state 1) "
       "= 112) + sites 12 + positions 24 + ply 1 + boundary (kind 3 + prescribed 24 + applied 24) = 200 B for an "
-      "interior particle; solver = mass, velocity, force, residual, previous residual (5 × 24) + shell sums 32 + "
-      "displacement 24 = 176 B.")
+      "interior particle; solver (ADR) = inverse mass, velocity, force, residual (4 × 24) + shell sums 32 + "
+      "displacement 24 + per-block partial sums (< 1) = 152 B. Newton-PCG allocates its work arrays (CG direction, "
+      "product, step 3 × 24 + direction sums 32 = 104 B) on first use only, so an ADR run never holds them.")
     w("")
 
     # ---------------------------------------------------------------- 3. bandwidth
@@ -400,28 +410,27 @@ def main():
     lf = [f for sc in lmp["scenes"] for f in sc.get("force", []) if f["nproc"] == 1 and f.get("lpm_over_lammps")]
     if lf:
         ratios = [f.get("paired_ratio_median", f["lpm_over_lammps"]) for f in lf]
-        w(f"- **Force kernel vs LAMMPS.** Per bond, lpm-dr's force evaluation costs {min(ratios):.1f}–{max(ratios):.1f}× "
-          "LAMMPS's `bond_style harmonic` (1 thread / 1 process). LAMMPS computes each bond once (one sqrt, one "
-          "division) and scatters to both atoms; lpm-dr computes every bond's geometry four times (at both ends, in "
-          "both passes), i.e. four square roots and four divisions per bond.")
+        w(f"- **Force kernel vs LAMMPS.** Per bond, lpm-dr's force evaluation costs {min(ratios):.2f}–{max(ratios):.2f}× "
+          "LAMMPS's `bond_style harmonic` (1 thread / 1 process; paired ratio where measured). LAMMPS computes each "
+          "bond once (one sqrt, one division) and scatters to both atoms; lpm-dr keeps a full bond list so that "
+          "every particle writes only its own force (no atomics, thread-count independent results) and so "
+          "computes every bond twice (once per end; four times with the nonlocal pass 1): two square roots and "
+          "two divisions per bond against LAMMPS's one.")
     if prof:
-        k = prof["kernel"][0]
-        w(f"- **Instructions.** {k['ir_per_bond_end']:.0f} instructions per bond end per evaluation "
-          f"({k['ir_pass1_per_bond_end']:.0f} in pass 1, {k['ir_pass2_per_bond_end']:.0f} in pass 2), identical for "
-          "the Cauchy and the orthotropic scene: the kernel does not skip pass 1 when every T = 0 "
-          "(`BondConstants::nonlocal` is false, `--validate` says \"nonlocal pass skipped\", but `internal_forces` "
-          "always runs both passes).")
-    if f1:
+        ks = "; ".join(f"{k['scene']} {k['ir_per_bond_end']:.0f} (pass 1 {k['ir_pass1_per_bond_end']:.0f}, pass 2 "
+                       f"{k['ir_pass2_per_bond_end']:.0f})" for k in prof["kernel"])
+        w(f"- **Instructions** per bond end per evaluation: {ks}. The Cauchy scene skips pass 1 and the shell-sum "
+          "loads; the nonlocal pass 2 gathers Sⱼ, Wⱼ and Tʲ per bond end.")
+    f1n = [f for sc in lpm["scenes"] if sc.get("nonlocal") for f in sc["force"] if f["threads"] == 1]
+    if f1n:
         p1 = statistics.median(f["pass1_seconds_median"] / (f["pass1_seconds_median"] + f["pass2_seconds_median"])
-                               for f in f1)
-        w(f"- **Pass 1 is {100 * p1:.0f} % of the kernel time.** Suggestions, in order of expected gain: (1) skip "
-          "pass 1 (and the shell-sum reads in pass 2) when `nonlocal` is false; (2) compute each bond's geometry "
-          "once per evaluation — e.g. a half bond list (each pair once) for pass 1 that accumulates S, W into both "
-          "ends, or store ΔL per bond end in pass 1 and reuse it in pass 2 (only the unit vector then needs "
-          "recomputing; trades 8 B per bond end of traffic for a sqrt and a division); (3) exploit the lattice: the "
-          "18 directions are fixed, so the bond loop can run over a fixed-length, branch-free (state as a 0/1 "
-          "multiplier) row that the compiler vectorises; (4) build with `-march=x86-64-v3` or native (the library "
-          "is built for baseline x86-64: SSE2 only, no FMA/AVX2 — this CPU has AVX-512).")
+                               for f in f1n)
+        w(f"- **Pass 1 is {100 * p1:.0f} % of the nonlocal kernel time.** Remaining ideas, by expected gain: (1) a "
+          "half bond list (each pair once) with a deterministic two-colour or owner-computes scatter would halve the "
+          "square roots and divisions (the one structural gap to LAMMPS); (2) reuse pass 1's ΔL in pass 2 (8 B per "
+          "bond end: 144 B per particle, over the 400 B budget in double precision); (3) a wider instruction set "
+          "(the library is built for baseline x86-64, SSE2 only: AVX2/AVX-512 would widen the square roots and "
+          "divisions, but a staged SSE2 variant measured slower, section 9).")
     fr2 = [f for sc in lpm["scenes"] for f in sc["force"] if f["threads"] == 2]
     if fr2:
         sp = [f["speedup_vs_1_thread"] for f in fr2]
@@ -430,8 +439,8 @@ def main():
           + (f" ({min(quiet):.2f}–{max(quiet):.2f} in the measurements with background load < 0.3 cores)" if quiet else
              " (no 2-thread measurement had a quiet machine: re-measure)")
           + ". The kernel has no shared writes, so on an idle machine it should scale with cores until memory "
-            "bandwidth binds; small scenes pay two OpenMP fork/joins per evaluation (one per pass) plus the "
-            "solver's three more per iteration.")
+            "bandwidth binds; small scenes pay one OpenMP fork/join per pass plus one more per ADR iteration "
+            "(the update).")
     rel = [(sc, r) for sc in lpm["scenes"] for r in sc.get("relax", [])
            if r["tag"] == "tol" and r["threads"] == 1 and r.get("method", "adr") == "adr"]
     newton = {sc["name"]: r for sc in lpm["scenes"] for r in sc.get("relax", [])
@@ -445,13 +454,11 @@ def main():
             ovh.append((sc["particles"], r["seconds_per_iteration"] / f["seconds_median"] - 1))
     if ovh:
         ovh.sort()
-        w(f"- **Solver overhead.** The ADR vector passes add {100 * min(o for _, o in ovh):.0f}–"
+        w(f"- **Solver overhead.** The ADR work outside the force loop adds {100 * min(o for _, o in ovh):.0f}–"
           f"{100 * max(o for _, o in ovh):.0f} % to each force evaluation (smallest scene {100 * ovh[0][1]:.0f} %, "
-          f"largest {100 * ovh[-1][1]:.0f} %). They stream about 150 B per DOF per iteration (kind, mass, force, "
-          "applied force, residual, previous residual, velocity, displacement, read and written in three separate "
-          "loops plus a division per DOF in the damping estimate) — more bytes than the force kernel's minimum. "
-          "Fusing the residual, reduction and update loops into the force pass (or at least into one loop) and "
-          "storing 1/mass would cut it.")
+          f"largest {100 * ovh[-1][1]:.0f} %; paired, noisy). The residual and the damping reduction are fused into "
+          "the force pass (a per-block epilogue on the thread that just wrote the block's forces), 1/mass is "
+          "stored, and the update is one branch-free loop over u, v, r, 1/m and the DOF kind.")
     cmp_ = []
     for sc in lmp["scenes"]:
         for m in sc.get("minimize", []):
@@ -486,7 +493,7 @@ def main():
                        "evaluation (section 7), while Jacobi-PCG needs about as many iterations as ADR on these "
                        "blocks; a cheaper tangent (reuse the bond geometry of the Newton point: store e, ΔL, F/l per "
                        "bond end once per Newton step) or a better preconditioner is where Newton-PCG would win.")
-        w(f"- **Newton-PCG (the engine's default method) vs ADR** (wall time ratio, 1 thread, {src_name}): "
+        w(f"- **Newton-PCG vs ADR (the default method)** (wall time ratio, 1 thread, {src_name}): "
           + ", ".join(parts) + "." + tangent)
     ortho = [(sc, r) for sc, r in rel if sc["material"] == "ortho"]
     cauchy = [(sc, r) for sc, r in rel if sc["material"] == "cauchy"]
@@ -497,6 +504,62 @@ def main():
             "these blocks the engine's Newton-PCG needs about as many CG iterations as ADR needs steps (above): for "
             "slender laminates a stronger preconditioner (e.g. geometric multigrid on the regular lattice) would "
             "change the picture more than any kernel tuning.")
+    w("")
+
+    # ---------------------------------------------------------------- 9. optimisation log
+    log = load(a.log) if a.log and os.path.exists(a.log) else None
+    if log:
+        w("## 9. Optimisation log (issue 7): before / after")
+        w("")
+        w(log.get("intro", ""))
+        w("")
+        for t in log.get("tables", []):
+            w(f"**{t['title']}**")
+            w("")
+            w(table(t["header"], t["rows"]))
+            w("")
+            if t.get("notes"):
+                w(t["notes"])
+                w("")
+        for item in log.get("steps", []):
+            w(f"- {item}")
+        w("")
+
+    # ---------------------------------------------------------------- 10. targets
+    w("## 10. Targets of issue 7 (this run)")
+    w("")
+    why = (log or {}).get("targets_why", {})
+    rows = []
+    lf1 = [(sc["name"], f) for sc in lmp.get("scenes", []) for f in sc.get("force", [])
+           if f["nproc"] == 1 and f.get("lpm_over_lammps")]
+    if lf1:
+        rs = [f.get("paired_ratio_median", f["lpm_over_lammps"]) for _, f in lf1]
+        worst = max(rs)
+        rows.append(["force evaluation per bond ≥ 3× faster than LAMMPS `bond_style harmonic`, 1 thread",
+                     "lpm-dr/LAMMPS time per bond " + ", ".join(f"{n} {r:.2f}" for (n, _), r in zip(lf1, rs)),
+                     "yes" if worst <= 1 / 3 else f"no: {worst / (1 / 3):.1f}× short at worst, "
+                     f"{min(rs) / (1 / 3):.1f}× at best", why.get("force", "")])
+    te = []
+    for sc in lmp.get("scenes", []):
+        ms = [m for m in sc.get("minimize", []) if m["tag"] == "tol"]
+        if ms:
+            best = min(ms, key=lambda m: m["seconds"])
+            te.append((sc["name"], ms[0]["lpm_seconds"] / best["seconds"], best["style"]))
+    if te:
+        worst = max(t[1] for t in te)
+        rows.append(["time to equilibrium ≤ LAMMPS's best minimiser (1 process)",
+                     ", ".join(f"{n} {r:.2f}× ({st})" for n, r, st in te),
+                     "yes" if worst <= 1 else f"no: up to {worst:.2f}× the best ({sum(t[1] > 1 for t in te)} of {len(te)} sizes)",
+                     why.get("equilibrium", "")])
+    mems = [sc["memory"]["total_heap_per_particle"] for sc in lpm["scenes"]]
+    if mems:
+        rows.append(["≤ 400 bytes per particle", f"{min(mems):.0f}–{max(mems):.0f} B (ADR solver; Newton-PCG adds 104)",
+                     "yes" if max(mems) <= 400 else "no", why.get("memory", "")])
+    if fr:
+        fr_ = [f["fraction_of_triad"] for f in fr]
+        rows.append(["force pass ≥ 50 % of STREAM triad, or compute-bound", f"{100 * min(fr_):.1f}–{100 * max(fr_):.1f} % of triad (1 thread)",
+                     "compute-bound" if max(fr_) < 0.5 else "yes", why.get("bandwidth", "")])
+    w(table(["target", "measured", "reached", "why / by how much"], rows))
     w("")
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as f:

@@ -23,7 +23,6 @@ DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view, const load
     : view_(view),
       boundary_(boundary),
       n_(view.num_particles),
-      mass_(3 * n_),
       inverse_mass_(3 * n_),
       velocity_(3 * n_),
       force_(3 * n_),
@@ -89,7 +88,6 @@ void DynamicRelaxation::update_masses() {
     const double bound = (!frozen_.empty() && frozen_[i]) ? 0.0 : std::max({row[0], row[1], row[2]});
     const double mass = 0.25 * kMassSafety * bound;
     for (int a = 0; a < 3; ++a) {
-      mass_[3 * i + a] = mass;
       inverse_mass_[3 * i + a] = mass > 0 ? 1.0 / mass : 0.0;
     }
   }
@@ -101,6 +99,12 @@ void DynamicRelaxation::allocate_newton_work() {
   cg_product_.assign(3 * n_, 0.0);
   cg_step_.assign(3 * n_, 0.0);
   direction_sums_.assign(forces::kShellSumStride * n_, 0.0);
+}
+
+std::vector<double> DynamicRelaxation::masses() const {
+  std::vector<double> m(inverse_mass_.size());
+  for (std::size_t k = 0; k < m.size(); ++k) m[k] = inverse_mass_[k] > 0 ? 1.0 / inverse_mass_[k] : 0.0;
+  return m;
 }
 
 void DynamicRelaxation::set_frozen(std::vector<std::uint8_t> frozen) {

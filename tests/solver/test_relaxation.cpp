@@ -116,7 +116,7 @@ TEST_CASE("fictitious masses bound the stiffness: an undamped step never grows t
       test::kMonitor));
   solver::DynamicRelaxation relax(m.view(), m.boundary);
   const std::size_t n = m.particles.size();
-  const auto& mass = relax.masses();
+  const auto& inverse_mass = relax.inverse_masses();
   std::vector<double> v = test::random_field(3 * n, 1.0, 11), sums(4 * n), f0(3 * n), f1(3 * n), u(3 * n, 0.0);
   forces::internal_forces(m.view(), u.data(), sums.data(), f0.data());
   double lambda = 0;
@@ -131,7 +131,7 @@ TEST_CASE("fictitious masses bound the stiffness: an undamped step never grows t
     double rayleigh = 0;
     for (std::size_t k = 0; k < 3 * n; ++k) {
       const double Kv = -(f1[k] - f0[k]) / h;
-      v[k] = Kv / mass[k];
+      v[k] = Kv * inverse_mass[k];
       rayleigh += (u[k] / h) * v[k];
     }
     lambda = rayleigh;

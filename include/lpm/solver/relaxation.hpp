@@ -67,9 +67,10 @@ class DynamicRelaxation {
   /// Internal forces, shell sums at the last evaluated state (the equilibrium after relax()).
   const std::vector<double>& internal_force() const { return force_; }
   const std::vector<double>& shell_sums() const { return shell_sums_; }
-  /// Fictitious masses (3 per particle; 0 = frozen) and their inverses (0 where the mass is 0).
-  const std::vector<double>& masses() const { return mass_; }
+  /// Inverse fictitious masses, 3 per particle (0 = frozen): the only copy the solver keeps (the
+  /// steps multiply by it). masses() recomputes the masses from it (tests, diagnostics).
   const std::vector<double>& inverse_masses() const { return inverse_mass_; }
+  std::vector<double> masses() const;
   /// Total force evaluations so far.
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
@@ -92,7 +93,7 @@ class DynamicRelaxation {
   std::size_t n_;
   // ADR state. residual_ holds r of the last evaluation; ADR's fused pass reads the previous r from
   // it (damping estimate) before overwriting it, so no separate previous-residual array is needed.
-  std::vector<double> mass_, inverse_mass_, velocity_, force_, residual_, shell_sums_;
+  std::vector<double> inverse_mass_, velocity_, force_, residual_, shell_sums_;
   // Newton–PCG work arrays, allocated on first use (ADR runs never pay their 104 B per particle).
   std::vector<double> cg_direction_, cg_product_, cg_step_, direction_sums_;
   std::vector<std::array<double, 5>> block_sums_;  // per-block partial sums of ADR's fused pass
