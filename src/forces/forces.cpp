@@ -168,15 +168,39 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
   }
 }
 
-void shell_sums_pass(const LatticeView& v, const double* u, double* sums) {
+// Pass 1 written out (not through accumulate_shell_sums' callback): with the view's arrays in
+// restrict-qualified locals the compiler keeps them in registers instead of reloading them through
+// the closure after every store to the accumulators.
+void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* __restrict sums) {
   const DirectionTable dt = direction_table(*v.constants);
-  accumulate_shell_sums(v, dt, sums, [&](std::size_t i, std::uint32_t b, int d) {
-    const auto j = static_cast<std::size_t>(v.neighbour[b]);
-    const double rx = dt.ox[d] + (u[3 * j] - u[3 * i]);
-    const double ry = dt.oy[d] + (u[3 * j + 1] - u[3 * i + 1]);
-    const double rz = dt.oz[d] + (u[3 * j + 2] - u[3 * i + 2]);
-    return 0.5 * (std::sqrt(rx * rx + ry * ry + rz * rz) - dt.rest[d]);
-  });
+  const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
+  const double* __restrict T = v.constants->T.data();
+  const std::uint32_t* __restrict row_begin = v.row_begin;
+  const std::int32_t* __restrict neighbour = v.neighbour;
+  const std::uint8_t* __restrict direction = v.direction;
+  const std::uint8_t* __restrict state = v.state;
+  const std::uint8_t* __restrict ply = v.ply;
+#pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double* __restrict Ti = T + static_cast<std::size_t>(ply[i]) * kNumDirections;
+    const double uix = u[3 * i], uiy = u[3 * i + 1], uiz = u[3 * i + 2];
+    double acc[kShellSumStride] = {0, 0, 0, 0};
+    const std::uint32_t end = row_begin[i + 1];
+    for (std::uint32_t b = row_begin[i]; b < end; ++b) {
+      if (state[b] != kIntact) continue;
+      const auto j = static_cast<std::size_t>(neighbour[b]);
+      const int d = direction[b];
+      const double rx = dt.ox[d] + (u[3 * j] - uix);
+      const double ry = dt.oy[d] + (u[3 * j + 1] - uiy);
+      const double rz = dt.oz[d] + (u[3 * j + 2] - uiz);
+      const double half = 0.5 * (std::sqrt(rx * rx + ry * ry + rz * rz) - dt.rest[d]);
+      const int sh = dt.shell[d];
+      acc[2 * sh] += half;
+      acc[2 * sh + 1] += Ti[d] * half;
+    }
+    for (int k = 0; k < kShellSumStride; ++k) sums[kShellSumStride * i + k] = acc[k];
+  }
 }
 
 void both_passes(const LatticeView& v, const double* u, double* sums, double* f, const BlockEpilogue* epilogue,
