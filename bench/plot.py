@@ -14,12 +14,24 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--lpm", required=True, help="bench_lpm JSON")
-    ap.add_argument("--lammps", default=None, help="lammps_peer JSON")
+    ap.add_argument("--lpm", required=True, nargs="+", help="bench_lpm JSON (several: merged, first wins per scene)")
+    ap.add_argument("--lammps", default=None, nargs="*", help="lammps_peer JSON (several: merged likewise)")
     ap.add_argument("--out", required=True, help="PNG file")
     args = ap.parse_args()
-    lpm = json.load(open(args.lpm))
-    lmp = json.load(open(args.lammps)) if args.lammps and os.path.exists(args.lammps) else {"scenes": []}
+
+    def merged(paths, key):
+        out = {"scenes": []}
+        for path in paths or []:
+            if not os.path.exists(path):
+                continue
+            have = {sc["name"] for sc in out["scenes"] if sc.get(key)}
+            for sc in json.load(open(path))["scenes"]:
+                if sc["name"] not in have and sc.get(key):
+                    out["scenes"].append(sc)
+        return out
+
+    lpm = merged(args.lpm, "relax")
+    lmp = merged(args.lammps, "minimize")
 
     series, evals = {}, {}
 

@@ -472,8 +472,8 @@ def main():
                 tm = [x[3] / x[4] for x in c]
                 w(f"- **ADR vs LAMMPS {style}.** LAMMPS {style} needs {min(ev):.2f}–{max(ev):.2f}× lpm-dr's force "
                   f"evaluations on the Cauchy cube; lpm-dr's time is {min(tm):.2f}–{max(tm):.2f}× LAMMPS's. "
-                  + ("ADR with Gerschgorin masses is competitive in iteration count on this well-conditioned block; "
-                     "the time gap is the per-evaluation cost above." if style == "cg" else
+                  + ("ADR with Gerschgorin masses needs fewer force evaluations than cg on this well-conditioned "
+                     "block, and an ADR step now costs about one LAMMPS force evaluation." if style == "cg" else
                      "FIRE's step must stay below ~0.5–0.7 of critical (section 5.1)."))
     src, src_name = lpm, "this run"
     if not newton and load(a.supplement):
