@@ -301,6 +301,7 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
   if (!stats.converged) fail_unconverged(lambda_target, stats, settings);
   state_.total_iterations += stats.iterations;
   state_.history.push_back(measure(state_.increment, lambda_target, stats.iterations, stats.residual / stats.reference, 0));
+  if (on_row) on_row(*this);
   progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
 
   // Converge first, then break the most critical bond(s), re-relax at the same load, repeat
@@ -329,7 +330,7 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
       const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
       state_.released_energy += energy_before - energy_after;
       stats = relax();
-          if (stats.interrupted) {
+      if (stats.interrupted) {
         undo();
         return Outcome::interrupted;
       }
@@ -337,6 +338,7 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
       state_.total_iterations += stats.iterations;
       state_.history.push_back(
           measure(state_.increment, lambda_target, stats.iterations, stats.residual / stats.reference, result.broken));
+      if (on_row) on_row(*this);
       progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
       ++rebalances;
       // Long cascades at one load: keep history.csv current for whoever watches the run.

@@ -61,6 +61,9 @@ class Simulation {
   const std::vector<double>& displacement() const { return state_.displacement; }
   /// Called after every accepted increment (checkpoint and VTK writers hook in here).
   std::function<void(const Simulation&, bool final)> on_increment;
+  /// Called after every history row (each converged relaxation, including every re-equilibration
+  /// after bonds broke; rows of a step that is later cut back are reported too).
+  std::function<void(const Simulation&)> on_row;
 
   const solver::DynamicRelaxation& relaxation() const { return relaxation_; }
   const Model& model() const { return model_; }
