@@ -49,7 +49,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 /// CPU time of the calling thread: with one OpenMP thread, the time the kernel really ran,
 /// unaffected by the process being descheduled on a busy machine (cache sharing still shows).
@@ -66,7 +68,9 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double minimum(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
+double minimum(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end());
+}
 
 // ---------------------------------------------------------------------------------------------
 // Memory probes.
@@ -97,8 +101,8 @@ bool reset_peak_rss() {
 }
 
 struct MemoryProbe {
-  std::size_t rss = 0;       // VmRSS
-  std::size_t heap = 0;      // malloc in-use bytes: arena + mmapped chunks
+  std::size_t rss = 0;   // VmRSS
+  std::size_t heap = 0;  // malloc in-use bytes: arena + mmapped chunks
 };
 
 MemoryProbe probe_memory() {
@@ -175,22 +179,27 @@ double wait_until_quiet(double max_seconds, double threshold = 0.25) {
 // Scenes.
 
 struct SceneSpec {
-  std::string material;  // "cauchy" (isotropic, nu = 0.25: every T = 0) or "ortho" ([0/90]s IM7/8552)
-  std::string shape;     // "cube" or "plate"
+  std::string
+      material;       // "cauchy" (isotropic, nu = 0.25: every T = 0) or "ortho" ([0/90]s IM7/8552)
+  std::string shape;  // "cube" or "plate"
   int nx = 0, ny = 0, nz = 0;
   double radius = 0.5;   // spacing 2R = 1 (mm): lattice index = coordinate - 0.5
   double strain = 1e-3;  // nominal strain between the two face layers
   double tolerance = 1e-6;
   std::size_t target = 0;  // requested particle count the dimensions were derived from
   std::string name() const {
-    return material + "_" + shape + "_" + std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz);
+    return material + "_" + shape + "_" + std::to_string(nx) + "x" + std::to_string(ny) + "x" +
+           std::to_string(nz);
   }
   std::size_t sites() const { return static_cast<std::size_t>(nx) * ny * nz; }
-  double pull() const { return strain * (nx - 1) * 2.0 * radius; }  // x displacement of the x+ layer
+  double pull() const {
+    return strain * (nx - 1) * 2.0 * radius;
+  }  // x displacement of the x+ layer
 };
 
 /// Cube for the Cauchy material, [0/90]s plate (nx = ny ≈ 3 nz) for the orthotropic one.
-SceneSpec make_spec(const std::string& material, std::size_t target, double strain, double tolerance) {
+SceneSpec make_spec(const std::string& material, std::size_t target, double strain,
+                    double tolerance) {
   SceneSpec s;
   s.material = material;
   s.target = target;
@@ -224,27 +233,33 @@ std::string scene_json(const SceneSpec& s) {
   j << "  \"lattice\": { \"radius\": " << fmt(s.radius) << " },\n";
   if (s.material == "cauchy") {
     j << "  \"materials\": { \"iso\": { \"E\": 1000, \"nu\": 0.25 } },\n";
-    j << "  \"laminate\": { \"plies\": [ { \"material\": \"iso\", \"angle\": 0, \"thickness\": " << fmt(s.nz * h)
-      << " } ] },\n";
+    j << "  \"laminate\": { \"plies\": [ { \"material\": \"iso\", \"angle\": 0, \"thickness\": "
+      << fmt(s.nz * h) << " } ] },\n";
   } else {
-    j << "  \"materials\": { \"IM7/8552\": { \"E1\": 171420, \"E2\": 9080, \"E3\": 9080, \"G12\": 5290, "
+    j << "  \"materials\": { \"IM7/8552\": { \"E1\": 171420, \"E2\": 9080, \"E3\": 9080, \"G12\": "
+         "5290, "
          "\"G13\": 5290, \"G23\": 3500, \"nu12\": 0.32, \"nu13\": 0.32, \"nu23\": 0.30 } },\n";
     const double t = (s.nz / 4) * h;
     j << "  \"laminate\": { \"plies\": [";
     const int angles[4] = {0, 90, 90, 0};
     for (int p = 0; p < 4; ++p)
-      j << (p ? ", " : " ") << "{ \"material\": \"IM7/8552\", \"angle\": " << angles[p] << ", \"thickness\": " << fmt(t)
-        << " }";
+      j << (p ? ", " : " ") << "{ \"material\": \"IM7/8552\", \"angle\": " << angles[p]
+        << ", \"thickness\": " << fmt(t) << " }";
     j << " ] },\n";
   }
-  j << "  \"specimen\": { \"length\": " << fmt(s.nx * h) << ", \"width\": " << fmt(s.ny * h) << " },\n";
+  j << "  \"specimen\": { \"length\": " << fmt(s.nx * h) << ", \"width\": " << fmt(s.ny * h)
+    << " },\n";
   j << "  \"boundary\": [\n"
-    << "    { \"name\": \"left\",  \"region\": { \"face\": \"x-\", \"layers\": 1 }, \"fix\": [\"x\", \"y\", \"z\"] },\n"
-    << "    { \"name\": \"right\", \"region\": { \"face\": \"x+\", \"layers\": 1 }, \"displacement\": { \"x\": "
+    << "    { \"name\": \"left\",  \"region\": { \"face\": \"x-\", \"layers\": 1 }, \"fix\": "
+       "[\"x\", \"y\", \"z\"] },\n"
+    << "    { \"name\": \"right\", \"region\": { \"face\": \"x+\", \"layers\": 1 }, "
+       "\"displacement\": { \"x\": "
     << fmt(s.pull()) << " }, \"fix\": [\"y\", \"z\"] }\n  ],\n";
   j << "  \"loading\": { \"increments\": 1 },\n";
-  j << "  \"solver\": { \"tolerance\": " << fmt(s.tolerance) << ", \"max_iterations\": 2000000 },\n";
-  j << "  \"output\": { \"directory\": \"bench-unused\", \"vtk_every\": 0, \"checkpoint_every\": 0 }\n}\n";
+  j << "  \"solver\": { \"tolerance\": " << fmt(s.tolerance)
+    << ", \"max_iterations\": 2000000 },\n";
+  j << "  \"output\": { \"directory\": \"bench-unused\", \"vtk_every\": 0, \"checkpoint_every\": 0 "
+       "}\n}\n";
   return j.str();
 }
 
@@ -288,7 +303,8 @@ StreamResult stream(std::size_t n, int threads, int reps) {
   }
   volatile double sink = a[n / 2] + c[n / 3];
   (void)sink;
-  const double bytes_copy = 16.0 * static_cast<double>(n), bytes_triad = 24.0 * static_cast<double>(n);
+  const double bytes_copy = 16.0 * static_cast<double>(n),
+               bytes_triad = 24.0 * static_cast<double>(n);
   StreamResult s;
   s.threads = threads;
   s.copy_median = bytes_copy / median(tc);
@@ -305,7 +321,8 @@ StreamResult stream(std::size_t n, int threads, int reps) {
 // true: a particle's partners lie within ±1 sheet of the slowest axis):
 //   pass 1 (shell sums), per particle: u_i (24) + ply_i (1) + row_begin (4) + write S,W (32);
 //                        per bond end : neighbour (4) + direction (1) + state (1).
-//   pass 2 (forces),     per particle: u_i (24) + ply_i (1) + row_begin (4) + S,W_i (32) + write f (24);
+//   pass 2 (forces),     per particle: u_i (24) + ply_i (1) + row_begin (4) + S,W_i (32) + write f
+//   (24);
 //                        per bond end : neighbour (4) + direction (1) + state (1).
 // i.e. 61 + 85 = 146 B per particle + 2 x 6 = 12 B per bond end (~362 B per interior particle
 // with 18 ends). Writes are counted once (no write-allocate), as STREAM counts them.
@@ -337,13 +354,15 @@ Traffic force_traffic(std::size_t particles, std::size_t bond_ends, bool nonloca
 struct ForceTiming {
   int threads = 0;
   int reps = 0;
-  double total_median = 0, total_min = 0, pass1_median = 0, pass2_median = 0;  // seconds per evaluation
+  double total_median = 0, total_min = 0, pass1_median = 0,
+         pass2_median = 0;  // seconds per evaluation
   double foreign_load = 0;  // cores used by other processes meanwhile
   double cpu_median = 0;    // thread CPU seconds per evaluation (1 thread only, else 0)
 };
 
-ForceTiming time_forces(const lpm::forces::LatticeView& view, const std::vector<double>& u, std::vector<double>& sums,
-                        std::vector<double>& f, int threads, int min_reps, int max_reps, double seconds_budget) {
+ForceTiming time_forces(const lpm::forces::LatticeView& view, const std::vector<double>& u,
+                        std::vector<double>& sums, std::vector<double>& f, int threads,
+                        int min_reps, int max_reps, double seconds_budget) {
   omp_set_num_threads(threads);
   const bool nonlocal = view.constants->nonlocal;
   // One force evaluation as the solver runs it: both passes (each timed on its own), or, when every
@@ -408,7 +427,8 @@ std::vector<double> test_displacement(const lpm::app::Model& model) {
 // Fields for the LAMMPS comparison: a packed little-endian binary file, one record per particle
 // in lpm-dr's particle order: int32 i, j, k (lattice site), float64 ux, uy, uz (36 bytes).
 
-void write_field(const std::string& path, const lpm::app::Model& model, const std::vector<double>& u) {
+void write_field(const std::string& path, const lpm::app::Model& model,
+                 const std::vector<double>& u) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write " + path);
   const std::size_t n = model.particles.size();
@@ -456,7 +476,9 @@ std::vector<std::string> parse_words(const std::string& text) {
   return out;
 }
 
-bool contains(const std::vector<std::size_t>& v, std::size_t x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+bool contains(const std::vector<std::size_t>& v, std::size_t x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
 
 struct Options {
   std::vector<std::size_t> sizes, relax_sizes, field_sizes;
@@ -475,7 +497,8 @@ struct Options {
 }  // namespace
 
 int main(int argc, char** argv) {
-  cxxopts::Options cli("bench_lpm", "lpm-dr performance harness: force kernel, memory, bandwidth, relaxation");
+  cxxopts::Options cli("bench_lpm",
+                       "lpm-dr performance harness: force kernel, memory, bandwidth, relaxation");
   // clang-format off
   cli.add_options()
     ("sizes", "particle counts for the force/memory benchmark (comma list, e.g. 1e4,1e5)", cxxopts::value<std::string>()->default_value("1e4,3e4,1e5"))
@@ -513,7 +536,8 @@ int main(int argc, char** argv) {
     opt.threads = parse_ints(r["threads"].as<std::string>());
     opt.methods = parse_words(r["methods"].as<std::string>());
     for (const auto& m : opt.methods)
-      if (m != "adr" && m != "newton_pcg") throw std::invalid_argument("--methods: unknown method '" + m + "'");
+      if (m != "adr" && m != "newton_pcg")
+        throw std::invalid_argument("--methods: unknown method '" + m + "'");
     opt.relax_threads = parse_ints(r["relax-threads"].as<std::string>());
     opt.max_reps = r["reps"].as<int>();
     opt.min_reps = std::min(r["min-reps"].as<int>(), opt.max_reps);
@@ -528,7 +552,8 @@ int main(int argc, char** argv) {
     opt.json_path = r["json"].as<std::string>();
     opt.wait_quiet = r["wait-quiet"].as<double>();
     for (const auto& m : opt.materials)
-      if (m != "cauchy" && m != "ortho") throw std::invalid_argument("--materials: unknown material '" + m + "'");
+      if (m != "cauchy" && m != "ortho")
+        throw std::invalid_argument("--materials: unknown material '" + m + "'");
     // Every relaxation size is also a force/memory size.
     for (auto s : opt.relax_sizes)
       if (!contains(opt.sizes, s)) opt.sizes.push_back(s);
@@ -548,12 +573,18 @@ int main(int argc, char** argv) {
   out["tolerance"] = opt.tolerance;
   out["strain"] = opt.strain;
   out["traffic_model"] =
-      "minimum bytes per force evaluation (both passes) = 146 B per particle + 12 B per bond end. Pass 1: u_i 24 + "
-      "ply_i 1 + row_begin 4 + write S,W 32 = 61 B per particle; pass 2: u_i 24 + ply_i 1 + row_begin 4 + S,W_i 32 + "
-      "write f 24 = 85 B per particle; each pass per bond end: neighbour 4 + direction 1 + state 1 = 6 B. Neighbours' "
-      "u, S, W, ply are assumed to be cache hits (lattice order); writes counted once (no write-allocate), like "
-      "STREAM. no_reuse model adds 81 B per bond end (u_j in both passes, S,W_j and ply_j in pass 2). Cauchy "
-      "material (every T = 0, pass 1 skipped): 85 B per particle (u_i, ply_i, row_begin, write f, zero fill of S,W) + "
+      "minimum bytes per force evaluation (both passes) = 146 B per particle + 12 B per bond end. "
+      "Pass 1: u_i 24 + "
+      "ply_i 1 + row_begin 4 + write S,W 32 = 61 B per particle; pass 2: u_i 24 + ply_i 1 + "
+      "row_begin 4 + S,W_i 32 + "
+      "write f 24 = 85 B per particle; each pass per bond end: neighbour 4 + direction 1 + state 1 "
+      "= 6 B. Neighbours' "
+      "u, S, W, ply are assumed to be cache hits (lattice order); writes counted once (no "
+      "write-allocate), like "
+      "STREAM. no_reuse model adds 81 B per bond end (u_j in both passes, S,W_j and ply_j in pass "
+      "2). Cauchy "
+      "material (every T = 0, pass 1 skipped): 85 B per particle (u_i, ply_i, row_begin, write f, "
+      "zero fill of S,W) + "
       "6 B per bond end; no_reuse adds 25 B per bond end (u_j, ply_j).";
 
   // STREAM first, on a quiet heap.
@@ -571,9 +602,10 @@ int main(int argc, char** argv) {
             << " repetitions; median / best, GB/s)\n";
   for (std::size_t si = 0; si < streams.size(); ++si) {
     const auto& s = streams[si];
-    std::cout << "  threads " << s.threads << ": copy " << std::fixed << std::setprecision(1) << s.copy_median / 1e9
-              << " / " << s.copy_best / 1e9 << ", triad " << s.triad_median / 1e9 << " / " << s.triad_best / 1e9
-              << "  (background load " << std::setprecision(2) << stream_load[si] << " cores)\n";
+    std::cout << "  threads " << s.threads << ": copy " << std::fixed << std::setprecision(1)
+              << s.copy_median / 1e9 << " / " << s.copy_best / 1e9 << ", triad "
+              << s.triad_median / 1e9 << " / " << s.triad_best / 1e9 << "  (background load "
+              << std::setprecision(2) << stream_load[si] << " cores)\n";
     js.push_back({{"threads", s.threads},
                   {"foreign_load_cores", stream_load[si]},
                   {"copy_median_Bps", s.copy_median},
@@ -591,10 +623,12 @@ int main(int argc, char** argv) {
 
   json scenes = json::array();
   std::cout << "\n";
-  std::cout << std::left << std::setw(30) << "scene" << std::right << std::setw(10) << "particles" << std::setw(11)
-            << "bond ends" << std::setw(9) << "B/part" << std::setw(4) << "thr" << std::setw(10) << "ms/eval"
-            << std::setw(9) << "ns/end" << std::setw(9) << "ns/part" << std::setw(8) << "pass1%" << std::setw(8)
-            << "speedup" << std::setw(8) << "GB/s" << std::setw(8) << "%triad" << std::setw(6) << "bg" << "\n";
+  std::cout << std::left << std::setw(30) << "scene" << std::right << std::setw(10) << "particles"
+            << std::setw(11) << "bond ends" << std::setw(9) << "B/part" << std::setw(4) << "thr"
+            << std::setw(10) << "ms/eval" << std::setw(9) << "ns/end" << std::setw(9) << "ns/part"
+            << std::setw(8) << "pass1%" << std::setw(8) << "speedup" << std::setw(8) << "GB/s"
+            << std::setw(8) << "%triad" << std::setw(6) << "bg"
+            << "\n";
   for (const auto& material : opt.materials) {
     for (std::size_t size : opt.sizes) {
       const bool do_relax = contains(opt.relax_sizes, size);
@@ -618,7 +652,8 @@ int main(int argc, char** argv) {
       const auto t_build = Clock::now();
       lpm::app::Model model;
       try {
-        model = lpm::app::build_model(lpm::io::parse_scene(scene_json(spec), spec.name() + ".json"));
+        model =
+            lpm::app::build_model(lpm::io::parse_scene(scene_json(spec), spec.name() + ".json"));
       } catch (const std::exception& e) {
         std::cerr << "bench_lpm: " << spec.name() << ": " << e.what() << "\n";
         return 1;
@@ -665,9 +700,10 @@ int main(int argc, char** argv) {
         json ft = json::array();
         double t_one = 0;
         for (int threads : opt.threads) {
-          const double waited = threads > 1 && opt.wait_quiet > 0 ? wait_until_quiet(opt.wait_quiet) : 0.0;
-          const ForceTiming t =
-              time_forces(view, uf, sums, f, threads, opt.min_reps, opt.max_reps, opt.seconds_per_timing);
+          const double waited =
+              threads > 1 && opt.wait_quiet > 0 ? wait_until_quiet(opt.wait_quiet) : 0.0;
+          const ForceTiming t = time_forces(view, uf, sums, f, threads, opt.min_reps, opt.max_reps,
+                                            opt.seconds_per_timing);
           if (threads == 1) t_one = t.total_median;
           const double bw = traffic.minimum / t.total_median;
           const double triad = stream_triad(threads);
@@ -693,15 +729,18 @@ int main(int argc, char** argv) {
             e["ns_per_bond_cpu"] = 2e9 * t.cpu_median / static_cast<double>(ends);
           }
           ft.push_back(e);
-          std::cout << std::left << std::setw(30) << spec.name() << std::right << std::setw(10) << n << std::setw(11)
-                    << ends << std::setw(9) << std::lround(mem["total_heap_per_particle"].get<double>())
-                    << std::setw(4) << threads << std::fixed << std::setprecision(3) << std::setw(10)
+          std::cout << std::left << std::setw(30) << spec.name() << std::right << std::setw(10) << n
+                    << std::setw(11) << ends << std::setw(9)
+                    << std::lround(mem["total_heap_per_particle"].get<double>()) << std::setw(4)
+                    << threads << std::fixed << std::setprecision(3) << std::setw(10)
                     << 1e3 * t.total_median << std::setprecision(2) << std::setw(9)
                     << e["ns_per_bond_end"].get<double>() << std::setprecision(1) << std::setw(9)
                     << e["ns_per_particle"].get<double>() << std::setw(8)
-                    << 100.0 * t.pass1_median / (t.pass1_median + t.pass2_median) << std::setprecision(2)
-                    << std::setw(8) << e["speedup_vs_1_thread"].get<double>() << std::setprecision(1) << std::setw(8)
-                    << bw / 1e9 << std::setw(8) << 100.0 * e["fraction_of_triad"].get<double>() << std::setw(6)
+                    << 100.0 * t.pass1_median / (t.pass1_median + t.pass2_median)
+                    << std::setprecision(2) << std::setw(8)
+                    << e["speedup_vs_1_thread"].get<double>() << std::setprecision(1)
+                    << std::setw(8) << bw / 1e9 << std::setw(8)
+                    << 100.0 * e["fraction_of_triad"].get<double>() << std::setw(6)
                     << t.foreign_load << "\n";
           std::cout.unsetf(std::ios::floatfield);
         }
@@ -711,8 +750,8 @@ int main(int argc, char** argv) {
       // --- relaxation to equilibrium ----------------------------------------------------------
       if (do_relax || do_field) {
         json rj = json::array();
-        auto run_relax = [&](const std::string& method, int threads, double tolerance, const std::string& tag,
-                             bool write) {
+        auto run_relax = [&](const std::string& method, int threads, double tolerance,
+                             const std::string& tag, bool write) {
           if (threads > 1 && opt.wait_quiet > 0) wait_until_quiet(opt.wait_quiet);
           omp_set_num_threads(threads);
           std::fill(u.begin(), u.end(), 0.0);
@@ -720,7 +759,8 @@ int main(int argc, char** argv) {
           settings.tolerance = tolerance;
           settings.max_iterations = opt.max_iterations;
           settings.progress_every = 0;
-          settings.method = method == "adr" ? lpm::solver::Method::adr : lpm::solver::Method::newton_pcg;
+          settings.method =
+              method == "adr" ? lpm::solver::Method::adr : lpm::solver::Method::newton_pcg;
           const std::int64_t evals0 = solver->force_evaluations();
           const CpuSnapshot c0 = cpu_snapshot();
           const double cpu0 = thread_cpu_seconds();
@@ -742,7 +782,8 @@ int main(int argc, char** argv) {
           double reaction = 0;
           for (const auto& g : model.boundary.groups)
             if (g.name == "right")
-              for (auto p : g.members) reaction -= solver->internal_force()[3 * static_cast<std::size_t>(p)];
+              for (auto p : g.members)
+                reaction -= solver->internal_force()[3 * static_cast<std::size_t>(p)];
           double umax = 0;
           for (double x : u) umax = std::max(umax, std::abs(x));
           json e{{"threads", threads},
@@ -781,11 +822,12 @@ int main(int argc, char** argv) {
             write_field(path, model, u);
             e["field_file"] = path;
           }
-          std::cout << "  relax " << spec.name() << " " << method << " [" << tag << "] threads " << threads << ": "
-                    << st.iterations << " iterations, " << evals << " force evaluations, " << std::setprecision(4)
-                    << wall << " s, relative residual " << e["relative_residual"].get<double>()
-                    << (e["converged"].get<bool>() ? "" : "  NOT CONVERGED") << "  (background load "
-                    << std::setprecision(2) << background << " cores)\n";
+          std::cout << "  relax " << spec.name() << " " << method << " [" << tag << "] threads "
+                    << threads << ": " << st.iterations << " iterations, " << evals
+                    << " force evaluations, " << std::setprecision(4) << wall
+                    << " s, relative residual " << e["relative_residual"].get<double>()
+                    << (e["converged"].get<bool>() ? "" : "  NOT CONVERGED")
+                    << "  (background load " << std::setprecision(2) << background << " cores)\n";
           return std::make_pair(e, u);
         };
         for (std::size_t mi = 0; mi < opt.methods.size() && do_relax; ++mi) {
@@ -805,8 +847,8 @@ int main(int argc, char** argv) {
         }
         if (do_field) {
           auto [e, uu] = run_relax(opt.methods.empty() ? "adr" : opt.methods.front(),
-                                   opt.relax_threads.empty() ? 1 : opt.relax_threads.front(), opt.field_tolerance,
-                                   "tight", true);
+                                   opt.relax_threads.empty() ? 1 : opt.relax_threads.front(),
+                                   opt.field_tolerance, "tight", true);
           rj.push_back(e);
         }
         sj["relax"] = rj;

@@ -32,7 +32,9 @@ namespace {
 // The only process-wide state: what a signal handler may touch.
 std::atomic<int> g_stop_signal{0};
 
-extern "C" void on_signal(int signal_number) { g_stop_signal.store(signal_number); }
+extern "C" void on_signal(int signal_number) {
+  g_stop_signal.store(signal_number);
+}
 
 constexpr int kMaxThreads = 4096;
 
@@ -44,11 +46,11 @@ void check_output_directory(const std::filesystem::path& directory, const std::s
   while (!p.empty() && !std::filesystem::exists(p, ec)) p = p.parent_path();
   if (p.empty()) p = ".";
   if (!std::filesystem::is_directory(p, ec))
-    throw lpm::InputError(what + ": cannot create directory '" + directory.string() + "': '" + p.string() +
-                          "' is not a directory");
+    throw lpm::InputError(what + ": cannot create directory '" + directory.string() + "': '" +
+                          p.string() + "' is not a directory");
   if (::access(p.c_str(), W_OK | X_OK) != 0)
-    throw lpm::InputError(what + ": cannot create directory '" + directory.string() + "': '" + p.string() +
-                          "' is not writable");
+    throw lpm::InputError(what + ": cannot create directory '" + directory.string() + "': '" +
+                          p.string() + "' is not writable");
 }
 
 std::string read_text(const std::filesystem::path& path) {
@@ -69,14 +71,16 @@ void remove_stale_temporaries(const std::filesystem::path& directory) {
     const auto tmp = name.rfind(".tmp.");
     if (tmp == std::string::npos || tmp + 5 >= name.size()) continue;
     bool ours = false;  // only the temporaries of the files lpm-dr writes
-    for (const char* prefix : {"checkpoint", "history.csv", "summary.json", "series.pvd", "snapshot_"})
+    for (const char* prefix :
+         {"checkpoint", "history.csv", "summary.json", "series.pvd", "snapshot_"})
       ours = ours || name.rfind(prefix, 0) == 0;
     if (!ours) continue;
     const std::string digits = name.substr(tmp + 5);
     long pid = 0;
     const auto [end, err] = std::from_chars(digits.data(), digits.data() + digits.size(), pid);
     if (err != std::errc() || end != digits.data() + digits.size() || pid <= 0) continue;
-    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // still running (or not ours)
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH)
+      continue;  // still running (or not ours)
     std::filesystem::remove(entry.path(), ec);
   }
 }
@@ -90,8 +94,8 @@ std::string megabytes(std::uintmax_t bytes) {
 // Checkpoints and VTK snapshots of a run (SPEC.md: vtk/, checkpoint.h5; --restart).
 class RunOutput {
  public:
-  RunOutput(const lpm::app::Model& model, lpm::io::ModelIdentity identity, std::filesystem::path directory,
-            bool keep_checkpoints, bool quiet)
+  RunOutput(const lpm::app::Model& model, lpm::io::ModelIdentity identity,
+            std::filesystem::path directory, bool keep_checkpoints, bool quiet)
       : model_(model),
         identity_(std::move(identity)),
         directory_(std::move(directory)),
@@ -104,7 +108,8 @@ class RunOutput {
       std::error_code ec;
       std::filesystem::create_directories(directory_ / "vtk", ec);
       if (ec)
-        throw lpm::InputError("cannot create the VTK directory '" + (directory_ / "vtk").string() + "': " + ec.message());
+        throw lpm::InputError("cannot create the VTK directory '" + (directory_ / "vtk").string() +
+                              "': " + ec.message());
       remove_stale_temporaries(directory_ / "vtk");
     }
     remove_stale_temporaries(directory_);
@@ -116,12 +121,14 @@ class RunOutput {
     std::vector<lpm::io::VtkSeries::Entry> present;
     for (const auto& e : entries) {
       std::error_code ec;
-      if (std::filesystem::exists(series_.path().parent_path() / e.second, ec)) present.push_back(e);
+      if (std::filesystem::exists(series_.path().parent_path() / e.second, ec))
+        present.push_back(e);
     }
     if (present.size() != entries.size() && !quiet_)
       std::cerr << "note: " << entries.size() - present.size() << " of the " << entries.size()
-                << " snapshots listed in the checkpoint are not in " << series_.path().parent_path().string()
-                << "; " << series_.path().filename().string() << " lists only those present\n";
+                << " snapshots listed in the checkpoint are not in "
+                << series_.path().parent_path().string() << "; "
+                << series_.path().filename().string() << " lists only those present\n";
     std::error_code ec;
     std::filesystem::create_directories(series_.path().parent_path(), ec);
     series_.set_entries(std::move(present));
@@ -146,7 +153,8 @@ class RunOutput {
   void at_end(const lpm::app::Simulation& sim) {
     const auto& out = model_.scene.output;
     const int done = sim.state().increment - 1;
-    if (out.vtk_every > 0 && done > 0 && (series_.entries().empty() || series_.entries().back().first != done))
+    if (out.vtk_every > 0 && done > 0 &&
+        (series_.entries().empty() || series_.entries().back().first != done))
       snapshot(sim, done, nullptr);
     if (out.checkpoint_every > 0 && !good_on_disk_)
       checkpoint(sim.state(), sim.elapsed(), model_.bonds.state, /*keep=*/true);
@@ -156,23 +164,26 @@ class RunOutput {
   void on_signal(const lpm::app::Simulation& sim) {
     checkpoint(sim.state(), sim.elapsed(), model_.bonds.state);
     if (!quiet_)
-      std::cerr << "stopped by a signal; checkpoint written: " << checkpoint_path_.string() << " (load factor "
-                << sim.state().lambda << ", " << sim.state().increment - 1 << " of " << model_.scene.increments
-                << " increments done); resume with --restart " << checkpoint_path_.string() << "\n";
+      std::cerr << "stopped by a signal; checkpoint written: " << checkpoint_path_.string()
+                << " (load factor " << sim.state().lambda << ", " << sim.state().increment - 1
+                << " of " << model_.scene.increments << " increments done); resume with --restart "
+                << checkpoint_path_.string() << "\n";
   }
 
   /// A RunError: checkpoint the last accepted increment (the simulation's own state is that of
   /// the failed step). Returns a note for the error message.
   std::string on_failure() {
-    if (good_on_disk_) return "the last good state (after increment " + std::to_string(good_.increment - 1) +
-                              ") is in " + checkpoint_path_.string();
+    if (good_on_disk_)
+      return "the last good state (after increment " + std::to_string(good_.increment - 1) +
+             ") is in " + checkpoint_path_.string();
     try {
       checkpoint(good_, good_wall_, good_bonds_);
     } catch (const std::exception& e) {
       return std::string("the last good state could not be checkpointed: ") + e.what();
     }
-    return "the last good state (after increment " + std::to_string(good_.increment - 1) + ", load factor " +
-           std::to_string(good_.lambda) + ") is checkpointed in " + checkpoint_path_.string();
+    return "the last good state (after increment " + std::to_string(good_.increment - 1) +
+           ", load factor " + std::to_string(good_.lambda) + ") is checkpointed in " +
+           checkpoint_path_.string();
   }
 
   /// The state a run starts from is good, too.
@@ -189,7 +200,8 @@ class RunOutput {
                   megabytes(snapshot_bytes_ / static_cast<std::uintmax_t>(snapshots_)).c_str(),
                   snapshot_seconds_ / snapshots_, share(snapshot_seconds_).c_str());
     if (checkpoints_ > 0)
-      std::printf("checkpoints: %d written, %s each, %.3f s each, %s of the run time\n", checkpoints_,
+      std::printf("checkpoints: %d written, %s each, %.3f s each, %s of the run time\n",
+                  checkpoints_,
                   megabytes(checkpoint_bytes_ / static_cast<std::uintmax_t>(checkpoints_)).c_str(),
                   checkpoint_seconds_ / checkpoints_, share(checkpoint_seconds_).c_str());
   }
@@ -197,8 +209,9 @@ class RunOutput {
  private:
   void snapshot(const lpm::app::Simulation& sim, int done, const double* shell_sums) {
     const auto name = lpm::io::snapshot_file_name(done);
-    const auto stats = lpm::io::write_snapshot(series_.path().parent_path() / name, model_, sim.state().displacement,
-                                               done, model_.scene.output, shell_sums);
+    const auto stats =
+        lpm::io::write_snapshot(series_.path().parent_path() / name, model_,
+                                sim.state().displacement, done, model_.scene.output, shell_sums);
     series_.add(done, name);
     ++snapshots_;
     snapshot_bytes_ += stats.bytes;
@@ -207,10 +220,10 @@ class RunOutput {
 
   // `keep`: also keep it as checkpoint_NNNNNN.h5 (periodic checkpoints only, so a kept file is
   // always the state after whole increments).
-  void checkpoint(const lpm::app::RunState& state, double wall, const std::vector<std::uint8_t>& bonds,
-                  bool keep = false) {
-    const auto stats =
-        lpm::io::write_checkpoint(checkpoint_path_, identity_, state, wall, bonds, series_.entries());
+  void checkpoint(const lpm::app::RunState& state, double wall,
+                  const std::vector<std::uint8_t>& bonds, bool keep = false) {
+    const auto stats = lpm::io::write_checkpoint(checkpoint_path_, identity_, state, wall, bonds,
+                                                 series_.entries());
     ++checkpoints_;
     checkpoint_bytes_ += stats.bytes;
     checkpoint_seconds_ += stats.seconds;
@@ -221,7 +234,9 @@ class RunOutput {
       std::error_code ec;
       std::filesystem::remove(kept, ec);
       std::filesystem::create_hard_link(checkpoint_path_, kept, ec);
-      if (ec) std::filesystem::copy_file(checkpoint_path_, kept, std::filesystem::copy_options::overwrite_existing);
+      if (ec)
+        std::filesystem::copy_file(checkpoint_path_, kept,
+                                   std::filesystem::copy_options::overwrite_existing);
     }
   }
 
@@ -241,7 +256,8 @@ class RunOutput {
     good_wall_ = sim.elapsed();
     // History rows are only ever appended between increments: copy the new ones.
     if (good_.history.size() > s.history.size()) good_.history.clear();
-    good_.history.insert(good_.history.end(), s.history.begin() + static_cast<std::ptrdiff_t>(good_.history.size()),
+    good_.history.insert(good_.history.end(),
+                         s.history.begin() + static_cast<std::ptrdiff_t>(good_.history.size()),
                          s.history.end());
     if (on_disk) {  // the checkpoint on disk is this state: release the copies
       std::vector<double>().swap(good_.displacement);
@@ -272,7 +288,7 @@ class RunOutput {
 lpm::io::Checkpoint load_restart(const std::filesystem::path& path, const lpm::app::Model& model,
                                  const lpm::io::ModelIdentity& identity) {
   try {
-    auto c = lpm::io::read_checkpoint(path);       // missing, truncated, corrupted, not a checkpoint
+    auto c = lpm::io::read_checkpoint(path);  // missing, truncated, corrupted, not a checkpoint
     lpm::io::check_compatible(c, identity, path);  // foreign scene, edited model, other version
     lpm::io::check_bond_states(model, c.bond_state, path);
     return c;
@@ -282,14 +298,16 @@ lpm::io::Checkpoint load_restart(const std::filesystem::path& path, const lpm::a
 }
 
 int run(int argc, char** argv) {
-  cxxopts::Options options("lpm-dr", "Nonlocal lattice particle model for laminated composite plates");
+  cxxopts::Options options("lpm-dr",
+                           "Nonlocal lattice particle model for laminated composite plates");
   options.add_options()("c,config", "scene config (JSON)", cxxopts::value<std::string>())(
       "t,threads", "OpenMP threads (default: all cores)", cxxopts::value<std::string>())(
       "o,output", "output directory (overrides output.directory)", cxxopts::value<std::string>())(
       "r,restart", "resume from a checkpoint", cxxopts::value<std::string>())(
-      "keep-checkpoints", "also keep every checkpoint as checkpoint_NNNNNN.h5 (NNNNNN = increments done)")(
-      "validate", "check the scene, print the model summary, run nothing")("q,quiet", "no progress line")(
-      "version", "print the version")("h,help", "print this help");
+      "keep-checkpoints",
+      "also keep every checkpoint as checkpoint_NNNNNN.h5 (NNNNNN = increments done)")(
+      "validate", "check the scene, print the model summary, run nothing")(
+      "q,quiet", "no progress line")("version", "print the version")("h,help", "print this help");
   cxxopts::ParseResult args;
   try {
     args = options.parse(argc, argv);
@@ -297,7 +315,8 @@ int run(int argc, char** argv) {
     throw lpm::InputError(std::string("command line: ") + e.what() + " (see lpm-dr --help)");
   }
   if (!args.unmatched().empty()) {
-    throw lpm::InputError("command line: unexpected argument '" + args.unmatched().front() + "' (see lpm-dr --help)");
+    throw lpm::InputError("command line: unexpected argument '" + args.unmatched().front() +
+                          "' (see lpm-dr --help)");
   }
   if (args.count("help")) {
     std::cout << options.help() << std::endl;
@@ -307,15 +326,17 @@ int run(int argc, char** argv) {
     std::cout << "lpm-dr " << LPM_VERSION << std::endl;
     return 0;
   }
-  if (!args.count("config")) throw lpm::InputError("command line: --config FILE is required (see lpm-dr --help)");
+  if (!args.count("config"))
+    throw lpm::InputError("command line: --config FILE is required (see lpm-dr --help)");
 
   int threads = omp_get_num_procs();
   if (args.count("threads")) {
     const std::string text = args["threads"].as<std::string>();
     const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), threads);
-    if (ec != std::errc() || end != text.data() + text.size() || threads < 1 || threads > kMaxThreads)
-      throw lpm::InputError("command line: --threads expects a whole number from 1 to " + std::to_string(kMaxThreads) +
-                            ", got '" + text + "'");
+    if (ec != std::errc() || end != text.data() + text.size() || threads < 1 ||
+        threads > kMaxThreads)
+      throw lpm::InputError("command line: --threads expects a whole number from 1 to " +
+                            std::to_string(kMaxThreads) + ", got '" + text + "'");
   }
   omp_set_num_threads(threads);
 
@@ -330,7 +351,8 @@ int run(int argc, char** argv) {
   }();
   const bool quiet = args.count("quiet") > 0;
   const std::filesystem::path output_directory =
-      args.count("output") ? std::filesystem::path(args["output"].as<std::string>()) : scene.output.directory;
+      args.count("output") ? std::filesystem::path(args["output"].as<std::string>())
+                           : scene.output.directory;
   const std::string output_what = args.count("output") ? "--output" : config + ": output.directory";
   if (args.count("validate")) {
     check_output_directory(output_directory, output_what);
@@ -340,9 +362,11 @@ int run(int argc, char** argv) {
       if (scene.failure.enabled) lpm::failure::check_failure_data(scene);
       const auto critical =
           scene.failure.enabled ? lpm::failure::critical_stretches(model) : std::vector<double>{};
-      const auto checkpoint = load_restart(path, model, lpm::io::identify(model, read_text(config), critical));
-      std::cout << "ok: checkpoint " << path.string() << " belongs to this scene (" << checkpoint.state.increment - 1
-                << " of " << scene.increments << " increments done, load factor " << checkpoint.state.lambda << ", "
+      const auto checkpoint =
+          load_restart(path, model, lpm::io::identify(model, read_text(config), critical));
+      std::cout << "ok: checkpoint " << path.string() << " belongs to this scene ("
+                << checkpoint.state.increment - 1 << " of " << scene.increments
+                << " increments done, load factor " << checkpoint.state.lambda << ", "
                 << checkpoint.state.history.size() << " history rows)\n";
     }
     std::cout << "ok: the scene is valid\n";
@@ -369,15 +393,19 @@ int run(int argc, char** argv) {
     const std::filesystem::path path = args["restart"].as<std::string>();
     auto checkpoint = load_restart(path, model, identity);
     if (!quiet)
-      std::cerr << "resuming from " << path.string() << ": " << checkpoint.state.increment - 1 << " of "
-                << scene.increments << " increments done, load factor " << checkpoint.state.lambda << ", "
-                << checkpoint.state.history.size() << " history rows\n";
+      std::cerr << "resuming from " << path.string() << ": " << checkpoint.state.increment - 1
+                << " of " << scene.increments << " increments done, load factor "
+                << checkpoint.state.lambda << ", " << checkpoint.state.history.size()
+                << " history rows\n";
     // Into the existing buffer: the simulation's lattice view points at it.
-    std::copy(checkpoint.bond_state.begin(), checkpoint.bond_state.end(), model.bonds.state.begin());
+    std::copy(checkpoint.bond_state.begin(), checkpoint.bond_state.end(),
+              model.bonds.state.begin());
     simulation.restore(std::move(checkpoint.state));
     output.restore_series(checkpoint.vtk_entries);
   }
-  simulation.on_increment = [&output](const lpm::app::Simulation& sim, bool final) { output.on_increment(sim, final); };
+  simulation.on_increment = [&output](const lpm::app::Simulation& sim, bool final) {
+    output.on_increment(sim, final);
+  };
   output.remember_start(simulation);
 
   lpm::app::RunSummary summary;
@@ -390,13 +418,17 @@ int run(int argc, char** argv) {
     output.on_signal(simulation);
   } else {
     output.at_end(simulation);
-    if (const int n = lpm::io::write_profiles(output_directory, model, simulation.displacement()); n > 0 && !quiet)
-      std::cerr << "profiles: " << n << " file(s) in " << (output_directory / "profiles").string() << "\n";
+    if (const int n = lpm::io::write_profiles(output_directory, model, simulation.displacement());
+        n > 0 && !quiet)
+      std::cerr << "profiles: " << n << " file(s) in " << (output_directory / "profiles").string()
+                << "\n";
   }
-  std::printf("%s: %zu particles, %d rows, %lld iterations, %.2f s\n", scene.title.c_str(), model.particles.size(),
-              summary.rows, static_cast<long long>(summary.total_iterations), summary.wall_seconds);
-  std::printf("peak load %.6g at displacement %.6g; initial stiffness %.6g; broken bonds %lld\n", summary.peak_load,
-              summary.peak_displacement, summary.initial_stiffness, static_cast<long long>(summary.broken_bonds));
+  std::printf("%s: %zu particles, %d rows, %lld iterations, %.2f s\n", scene.title.c_str(),
+              model.particles.size(), summary.rows,
+              static_cast<long long>(summary.total_iterations), summary.wall_seconds);
+  std::printf("peak load %.6g at displacement %.6g; initial stiffness %.6g; broken bonds %lld\n",
+              summary.peak_load, summary.peak_displacement, summary.initial_stiffness,
+              static_cast<long long>(summary.broken_bonds));
   output.print_statistics(simulation.elapsed() - simulation.state().wall_offset);
   std::printf("output: %s\n", run_options.output_directory.string().c_str());
   if (summary.stopped_by_signal == SIGINT) return 130;

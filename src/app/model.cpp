@@ -39,30 +39,38 @@ void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
       return p[0] >= -tol && p[0] <= L + tol && p[1] >= -tol && p[1] <= W + tol;
     };
     if (c.kind == io::CutoutSpec::Kind::hole) {
-      if (!inside(c.center)) throw InputError(where + ".center: the hole centre lies outside the specimen [0, length] × [0, width]");
-      if (c.radius >= 0.5 * std::min(L, W) && (c.center[0] - c.radius < 0 || c.center[0] + c.radius > L) &&
+      if (!inside(c.center))
+        throw InputError(
+            where + ".center: the hole centre lies outside the specimen [0, length] × [0, width]");
+      if (c.radius >= 0.5 * std::min(L, W) &&
+          (c.center[0] - c.radius < 0 || c.center[0] + c.radius > L) &&
           (c.center[1] - c.radius < 0 || c.center[1] + c.radius > W))
         throw InputError(where + ".radius: the hole would cut the specimen apart");
       for (std::size_t k = 0; k < i; ++k) {
         const auto& o = scene.cutouts[k];
         if (o.kind != io::CutoutSpec::Kind::hole) continue;
         if (std::hypot(o.center[0] - c.center[0], o.center[1] - c.center[1]) < o.radius + c.radius)
-          throw InputError(where + ": the hole overlaps specimen.cutouts[" + std::to_string(k) + "]; merge them into one cut-out");
+          throw InputError(where + ": the hole overlaps specimen.cutouts[" + std::to_string(k) +
+                           "]; merge them into one cut-out");
       }
     } else if (c.kind == io::CutoutSpec::Kind::notch) {
       if (!inside(c.from)) throw InputError(where + ".from: the notch starts outside the specimen");
       if (!inside(c.to)) throw InputError(where + ".to: the notch ends outside the specimen");
     } else {
       if (!inside(c.from) || !inside(c.to))
-        throw InputError(where + ": the delamination rectangle from-to must lie on the specimen [0, length] x [0, width]");
+        throw InputError(where +
+                         ": the delamination rectangle from-to must lie on the specimen [0, "
+                         "length] x [0, width]");
       // The plane must lie between two particle layers, or it would cut no bond cleanly.
       const double h = grid.spacing(), thickness = scene.thickness();
       const double layers = c.z / h;
       if (!(c.z < thickness - 0.5 * h) || std::abs(layers - std::round(layers)) > 1e-6) {
         std::ostringstream msg;
-        msg << where << ".z: expected a plane between two particle layers inside the laminate, i.e. a whole multiple of the "
-            << "particle spacing 2R = " << h << " strictly between 0 and the thickness " << thickness << " (e.g. a ply interface), got "
-            << c.z;
+        msg << where
+            << ".z: expected a plane between two particle layers inside the laminate, i.e. a whole "
+               "multiple of the "
+            << "particle spacing 2R = " << h << " strictly between 0 and the thickness "
+            << thickness << " (e.g. a ply interface), got " << c.z;
         throw InputError(msg.str());
       }
     }
@@ -83,12 +91,14 @@ Model build_model(const io::Scene& scene) {
   if (have > 0 && need > have) {
     std::ostringstream msg;
     msg << "lattice.radius: the scene needs about " << need / (1 << 20) << " MiB for " << sites
-        << " particles but only " << have / (1 << 20) << " MiB are available; use a larger radius or a smaller specimen";
+        << " particles but only " << have / (1 << 20)
+        << " MiB are available; use a larger radius or a smaller specimen";
     throw InputError(msg.str());
   }
   if (sites > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 32)) {
-    throw InputError("lattice.radius: the scene would have " + std::to_string(sites) +
-                     " particles, more than the 67 million one process supports (bond indices are 32-bit)");
+    throw InputError(
+        "lattice.radius: the scene would have " + std::to_string(sites) +
+        " particles, more than the 67 million one process supports (bond indices are 32-bit)");
   }
 
   // Per-ply material: C, spring constants, stability (THEORY.md §3–4).
@@ -105,7 +115,8 @@ Model build_model(const io::Scene& scene) {
     if (!bonds::angle_supported(ply.angle)) {
       std::ostringstream msg;
       msg << "laminate.plies[" << p << "].angle = " << ply.angle
-          << ": only 0° and 90° plies are supported so far (their rotated lattices coincide with the "
+          << ": only 0° and 90° plies are supported so far (their rotated lattices coincide with "
+             "the "
              "global one, THEORY.md §6)";
       throw InputError(msg.str());
     }
@@ -120,13 +131,15 @@ Model build_model(const io::Scene& scene) {
   }
 
   model.particles = lattice::fill_specimen(model.grid, layers, scene.cutouts);
-  if (model.particles.size() == 0) throw InputError("specimen.cutouts: the cut-outs remove every particle");
+  if (model.particles.size() == 0)
+    throw InputError("specimen.cutouts: the cut-outs remove every particle");
   model.bonds = bonds::build_bonds(model.grid, model.particles, scene.cutouts);
   model.constants = bonds::make_bond_constants(scene.radius, springs, angles);
   model.boundary = loading::make_boundary(scene.groups, model.grid, model.particles);
   if (model.boundary.num_prescribed == 0) {
-    model.warnings.push_back("no displacement is prescribed anywhere: rigid-body motion is restrained only by "
-                             "the applied forces being balanced; relaxation may drift");
+    model.warnings.push_back(
+        "no displacement is prescribed anywhere: rigid-body motion is restrained only by "
+        "the applied forces being balanced; relaxation may drift");
   }
   return model;
 }
@@ -134,12 +147,14 @@ Model build_model(const io::Scene& scene) {
 std::string describe_model(const Model& m) {
   std::ostringstream out;
   const auto& s = m.scene;
-  out << "scene      " << s.title << "  (" << s.source.string() << ", units " << io::units_name(s.units) << ")\n";
-  out << "lattice    R = " << m.grid.radius << ", spacing " << m.grid.spacing() << ", " << m.grid.nx << " x "
-      << m.grid.ny << " x " << m.grid.nz << " sites\n";
+  out << "scene      " << s.title << "  (" << s.source.string() << ", units "
+      << io::units_name(s.units) << ")\n";
+  out << "lattice    R = " << m.grid.radius << ", spacing " << m.grid.spacing() << ", " << m.grid.nx
+      << " x " << m.grid.ny << " x " << m.grid.nz << " sites\n";
   out << "particles  " << m.particles.size() << "\n";
-  out << "bonds      " << bonds::count_pairs(m.bonds) << " (" << m.bonds.num_bond_ends() << " bond ends)"
-      << (m.constants.nonlocal ? "" : "; every T = 0: nonlocal pass skipped") << "\n";
+  out << "bonds      " << bonds::count_pairs(m.bonds) << " (" << m.bonds.num_bond_ends()
+      << " bond ends)" << (m.constants.nonlocal ? "" : "; every T = 0: nonlocal pass skipped")
+      << "\n";
   out << "memory     about " << std::fixed << std::setprecision(1)
       << static_cast<double>(estimate_memory_bytes(m.particles.size())) / (1 << 20) << " MiB\n"
       << std::defaultfloat;
@@ -148,16 +163,19 @@ std::string describe_model(const Model& m) {
   for (std::size_t p = 0; p < m.plies.size(); ++p) {
     const auto& ply = m.plies[p];
     const auto& mat = s.materials[ply.material];
-    out << "  ply " << p << ": " << mat.name << " at " << ply.angle << " deg, layers " << ply.layers.first_layer
-        << ".." << ply.layers.first_layer + ply.layers.num_layers - 1 << ", closure "
-        << (mat.closure == material::Closure::tensor ? "tensor" : "cyclic") << "\n";
+    out << "  ply " << p << ": " << mat.name << " at " << ply.angle << " deg, layers "
+        << ply.layers.first_layer << ".." << ply.layers.first_layer + ply.layers.num_layers - 1
+        << ", closure " << (mat.closure == material::Closure::tensor ? "tensor" : "cyclic") << "\n";
     static constexpr const char* k_names[] = {"k1", "k3", "k5", "k7", "k11", "k15"};
     static constexpr const char* T_names[] = {"T1", "T3", "T5", "T7", "T11", "T15"};
     out << "    ";
-    for (int f = 0; f < 6; ++f) out << k_names[f] << " = " << ply.springs.k[f] << (f < 5 ? ", " : "\n");
+    for (int f = 0; f < 6; ++f)
+      out << k_names[f] << " = " << ply.springs.k[f] << (f < 5 ? ", " : "\n");
     out << "    ";
-    for (int f = 0; f < 6; ++f) out << T_names[f] << " = " << ply.springs.T[f] << (f < 5 ? ", " : "\n");
-    out << "    stability margin min(k1,k3,k5)/max = " << material::stability_margin(ply.springs) << "\n";
+    for (int f = 0; f < 6; ++f)
+      out << T_names[f] << " = " << ply.springs.T[f] << (f < 5 ? ", " : "\n");
+    out << "    stability margin min(k1,k3,k5)/max = " << material::stability_margin(ply.springs)
+        << "\n";
   }
   out << "boundary   " << m.boundary.groups.size() << " group(s)\n";
   static constexpr const char* axis[] = {"x", "y", "z"};
@@ -167,15 +185,16 @@ std::string describe_model(const Model& m) {
     for (int a = 0; a < 3; ++a) {
       if (g.prescription[a] == io::Prescription::none) continue;
       any = true;
-      out << " " << axis[a] << (g.prescription[a] == io::Prescription::displacement ? " displacement " : " force ")
+      out << " " << axis[a]
+          << (g.prescription[a] == io::Prescription::displacement ? " displacement " : " force ")
           << g.value[a];
     }
     if (!any) out << " monitor";
     out << "\n";
   }
   out << "loading    " << s.increments << " increment(s); solver "
-      << (s.solver.method == io::SolverMethod::adr ? "adr" : "newton-pcg") << ", tolerance " << s.solver.tolerance
-      << ", max " << s.solver.max_iterations << " iterations\n";
+      << (s.solver.method == io::SolverMethod::adr ? "adr" : "newton-pcg") << ", tolerance "
+      << s.solver.tolerance << ", max " << s.solver.max_iterations << " iterations\n";
   out << "output     " << s.output.directory.string() << "\n";
   for (const auto& w : m.warnings) out << "warning: " << w << "\n";
   return out.str();

@@ -16,9 +16,13 @@ namespace lpm::app {
 namespace {
 std::string format_seconds(double s) {
   char buf[32];
-  if (s < 60) std::snprintf(buf, sizeof buf, "%.1fs", s);
-  else if (s < 3600) std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
-  else std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600, (static_cast<int>(s) % 3600) / 60);
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%.1fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
+                  (static_cast<int>(s) % 3600) / 60);
   return buf;
 }
 }  // namespace
@@ -37,7 +41,8 @@ Simulation::Simulation(Model& model, RunOptions options)
     saved_bond_state_.resize(model.bonds.num_bond_ends());
     shell_scratch_.resize(forces::kShellSumStride * model.particles.size());
     // Pieces cut loose from the start are frozen from the start, as after a restart (restore()).
-    relaxation_.set_frozen(failure::detached_particles(model.bonds, model.boundary, model.particles.size()));
+    relaxation_.set_frozen(
+        failure::detached_particles(model.bonds, model.boundary, model.particles.size()));
   }
   saved_displacement_.resize(dofs);
   saved_displacement_before_.resize(dofs);
@@ -62,14 +67,17 @@ Simulation::Simulation(Model& model, RunOptions options)
 
 void Simulation::restore(RunState state) {
   state_ = std::move(state);
-  for (const auto& row : state_.history) peak_abs_load_ = std::max(peak_abs_load_, std::abs(loaded_force(row)));
-  relaxation_.set_frozen(model_.scene.failure.enabled
-                             ? failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size())
-                             : std::vector<std::uint8_t>{});
+  for (const auto& row : state_.history)
+    peak_abs_load_ = std::max(peak_abs_load_, std::abs(loaded_force(row)));
+  relaxation_.set_frozen(
+      model_.scene.failure.enabled
+          ? failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size())
+          : std::vector<std::uint8_t>{});
 }
 
 double Simulation::elapsed() const {
-  return state_.wall_offset + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  return state_.wall_offset +
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 double Simulation::loaded_force(const io::HistoryRow& row) const {
@@ -77,8 +85,8 @@ double Simulation::loaded_force(const io::HistoryRow& row) const {
   return row.group_values[6 * static_cast<std::size_t>(loaded_group_) + 3 + loaded_axis_];
 }
 
-io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations, double residual,
-                                   std::int64_t broken_now) {
+io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations,
+                                   double residual, std::int64_t broken_now) {
   io::HistoryRow row;
   row.increment = increment;
   row.load_factor = load_factor;
@@ -102,14 +110,21 @@ io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64
         mean[a] = weighted / g.value[a];
       }
       switch (g.prescription[a]) {
-        case io::Prescription::displacement: force[a] = -force[a]; break;  // reaction of the support
-        case io::Prescription::force: force[a] = load_factor * g.value[a]; break;
-        case io::Prescription::none: break;  // force the rest of the body exerts on the group
+        case io::Prescription::displacement:
+          force[a] = -force[a];
+          break;  // reaction of the support
+        case io::Prescription::force:
+          force[a] = load_factor * g.value[a];
+          break;
+        case io::Prescription::none:
+          break;  // force the rest of the body exerts on the group
       }
     }
-    row.group_values.insert(row.group_values.end(), {mean[0], mean[1], mean[2], force[0], force[1], force[2]});
+    row.group_values.insert(row.group_values.end(),
+                            {mean[0], mean[1], mean[2], force[0], force[1], force[2]});
   }
-  row.strain_energy = forces::strain_energy(model_.view(), u.data(), relaxation_.shell_sums().data());
+  row.strain_energy =
+      forces::strain_energy(model_.view(), u.data(), relaxation_.shell_sums().data());
   std::int64_t broken = 0;
   const auto& bonds = model_.bonds;
   for (std::size_t i = 0; i < model_.particles.size(); ++i)
@@ -134,7 +149,8 @@ io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64
       for (int a = 0; a < 3; ++a) {
         if (group.prescription[a] == io::Prescription::none) continue;
         const std::size_t ui = 6 * g + a, fi = 6 * g + 3 + a;
-        state_.external_work += 0.5 * (row.group_values[fi] + prev[fi]) * (row.group_values[ui] - prev[ui]);
+        state_.external_work +=
+            0.5 * (row.group_values[fi] + prev[fi]) * (row.group_values[ui] - prev[ui]);
       }
     }
   }
@@ -187,7 +203,8 @@ void Simulation::write_summary(const RunSummary& s) const {
   io::write_file_atomically(options_.output_directory / "summary.json", j.dump(2) + "\n");
 }
 
-void Simulation::progress_line(double load_factor, std::int64_t iterations, double residual, bool final) {
+void Simulation::progress_line(double load_factor, std::int64_t iterations, double residual,
+                               bool final) {
   if (options_.quiet) return;
   const double t = elapsed();
   const int total = model_.scene.increments;
@@ -196,10 +213,11 @@ void Simulation::progress_line(double load_factor, std::int64_t iterations, doub
   const double eta = done > 1e-9 ? t / done * (total - done) : 0.0;
   const std::int64_t broken = state_.history.empty() ? 0 : state_.history.back().broken_bonds;
   char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "increment %d/%d  load %.4f  iterations %lld  residual %.2e  broken %lld  elapsed %s  ETA %s", increment,
-                total, load_factor, static_cast<long long>(iterations), residual, static_cast<long long>(broken),
-                format_seconds(t).c_str(), format_seconds(eta).c_str());
+  std::snprintf(
+      buf, sizeof buf,
+      "increment %d/%d  load %.4f  iterations %lld  residual %.2e  broken %lld  elapsed %s  ETA %s",
+      increment, total, load_factor, static_cast<long long>(iterations), residual,
+      static_cast<long long>(broken), format_seconds(t).c_str(), format_seconds(eta).c_str());
   if (tty_) {
     std::fprintf(stderr, "\r%-120s", buf);
   } else if (final) {
@@ -212,19 +230,22 @@ void Simulation::fail_unconverged(double lambda, const solver::RelaxationStats& 
                                   const solver::RelaxationSettings& settings) {
   std::ostringstream msg;
   msg << "increment " << state_.increment << " (load factor " << lambda << ") did not converge in "
-      << settings.max_iterations << " iterations (relative residual " << stats.residual / stats.reference
-      << ", tolerance " << settings.tolerance << "); raise solver.max_iterations or use more increments";
+      << settings.max_iterations << " iterations (relative residual "
+      << stats.residual / stats.reference << ", tolerance " << settings.tolerance
+      << "); raise solver.max_iterations or use more increments";
   write_history();
   throw RunError(msg.str());
 }
 
-Simulation::Outcome Simulation::advance(double lambda_target, const solver::RelaxationSettings& base_settings,
+Simulation::Outcome Simulation::advance(double lambda_target,
+                                        const solver::RelaxationSettings& base_settings,
                                         bool allow_cut) {
   solver::RelaxationSettings settings = base_settings;
-  // Post-peak floor: 10 % of the peak load spread over the loaded group (as a per-DOF norm). Derived
-  // from the history so a restarted run uses the same value.
+  // Post-peak floor: 10 % of the peak load spread over the loaded group (as a per-DOF norm).
+  // Derived from the history so a restarted run uses the same value.
   if (loaded_group_ >= 0) {
-    const double members = static_cast<double>(model_.boundary.groups[loaded_group_].members.size());
+    const double members =
+        static_cast<double>(model_.boundary.groups[loaded_group_].members.size());
     settings.reference_floor = 0.1 * peak_abs_load_ / std::sqrt(members);
   }
   auto& u = state_.displacement;
@@ -246,7 +267,9 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     state_.external_work = work_mark;
     state_.released_energy = released_mark;
     state_.total_iterations = iterations_mark;
-    if (failure) relaxation_.set_frozen(failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
+    if (failure)
+      relaxation_.set_frozen(
+          failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
   };
 
   // Frozen (detached) fragments keep their displacement: no warm-start extrapolation, and their
@@ -261,7 +284,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     masked_critical = critical_;
     for (std::size_t i = 0; i < frozen.size(); ++i)
       if (frozen[i])
-        for (std::uint32_t b = model_.bonds.row_begin[i]; b < model_.bonds.row_begin[i + 1]; ++b) masked_critical[b] = 0;
+        for (std::uint32_t b = model_.bonds.row_begin[i]; b < model_.bonds.row_begin[i + 1]; ++b)
+          masked_critical[b] = 0;
     critical = &masked_critical;
   };
   if (failure) find_frozen();
@@ -280,7 +304,9 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     }
   }
 
-  auto progress = [&](std::int64_t it, double res) { progress_line(lambda_target, it, res, false); };
+  auto progress = [&](std::int64_t it, double res) {
+    progress_line(lambda_target, it, res, false);
+  };
   // A divergence (RunError from the solver) names the increment and load factor, as a relaxation
   // that runs out of iterations does.
   auto relax = [&] {
@@ -289,7 +315,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     } catch (const RunError& e) {
       write_history();
       std::ostringstream msg;
-      msg << "increment " << state_.increment << " (load factor " << lambda_target << "): " << e.what();
+      msg << "increment " << state_.increment << " (load factor " << lambda_target
+          << "): " << e.what();
       throw RunError(msg.str());
     }
   };
@@ -300,7 +327,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
   }
   if (!stats.converged) fail_unconverged(lambda_target, stats, settings);
   state_.total_iterations += stats.iterations;
-  state_.history.push_back(measure(state_.increment, lambda_target, stats.iterations, stats.residual / stats.reference, 0));
+  state_.history.push_back(measure(state_.increment, lambda_target, stats.iterations,
+                                   stats.residual / stats.reference, 0));
   if (on_row) on_row(*this);
   progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
 
@@ -311,7 +339,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
     int rebalances = 0;
     // The step overshot the onset of breaking: bisect so that bonds start to break at (close to)
     // the load where they reach their critical stretch.
-    if (allow_cut && breaker_.max_ratio(view, u.data(), *critical) > 1.0 + model_.scene.failure.overshoot) {
+    if (allow_cut &&
+        breaker_.max_ratio(view, u.data(), *critical) > 1.0 + model_.scene.failure.overshoot) {
       undo();
       return Outcome::cut_back;
     }
@@ -322,7 +351,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
         return Outcome::cut_back;
       }
       const double energy_before = state_.history.back().strain_energy;
-      const auto result = breaker_.break_batch(model_.bonds, model_.scene.failure.batch_fraction, model_.scene.failure.cleave);
+      const auto result = breaker_.break_batch(model_.bonds, model_.scene.failure.batch_fraction,
+                                               model_.scene.failure.cleave);
       find_frozen();
       relaxation_.set_frozen(frozen);
       // Energy released at fixed displacement by removing the bonds.
@@ -336,8 +366,8 @@ Simulation::Outcome Simulation::advance(double lambda_target, const solver::Rela
       }
       if (!stats.converged) fail_unconverged(lambda_target, stats, settings);
       state_.total_iterations += stats.iterations;
-      state_.history.push_back(
-          measure(state_.increment, lambda_target, stats.iterations, stats.residual / stats.reference, result.broken));
+      state_.history.push_back(measure(state_.increment, lambda_target, stats.iterations,
+                                       stats.residual / stats.reference, result.broken));
       if (on_row) on_row(*this);
       progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
       ++rebalances;
@@ -372,11 +402,14 @@ RunSummary Simulation::run() {
   settings.tolerance = scene.solver.tolerance;
   settings.max_iterations = scene.solver.max_iterations;
   settings.stop = options_.stop_signal;
-  settings.method = scene.solver.method == io::SolverMethod::adr ? solver::Method::adr : solver::Method::newton_pcg;
+  settings.method = scene.solver.method == io::SolverMethod::adr ? solver::Method::adr
+                                                                 : solver::Method::newton_pcg;
 
   RunSummary summary;
   const double increment_size = 1.0 / scene.increments;
-  const int max_cut = std::max(0, static_cast<int>(std::floor(std::log2(1.0 / scene.failure.min_increment_fraction) + 1e-9)));
+  const int max_cut = std::max(
+      0,
+      static_cast<int>(std::floor(std::log2(1.0 / scene.failure.min_increment_fraction) + 1e-9)));
   while (state_.increment <= scene.increments && !state_.finished) {
     const double lambda_end = static_cast<double>(state_.increment) / scene.increments;
     bool interrupted = false;
@@ -384,8 +417,9 @@ RunSummary Simulation::run() {
     while (state_.lambda < lambda_end - 1e-15) {
       const double step = increment_size / std::ldexp(1.0, state_.cut_level);
       const double target = std::min(lambda_end, state_.lambda + step);
-      const auto outcome = advance(lambda_end - target < 1e-12 * increment_size ? lambda_end : target, settings,
-                                   state_.cut_level < max_cut);
+      const auto outcome =
+          advance(lambda_end - target < 1e-12 * increment_size ? lambda_end : target, settings,
+                  state_.cut_level < max_cut);
       if (outcome == Outcome::interrupted) {
         interrupted = true;
         break;
@@ -396,10 +430,12 @@ RunSummary Simulation::run() {
       }
       write_history();
       if (state_.finished) break;  // stopped inside a cascade
-      if (state_.cut_level > 0 && state_.history.back().bonds_broken_in_row == 0) --state_.cut_level;
+      if (state_.cut_level > 0 && state_.history.back().bonds_broken_in_row == 0)
+        --state_.cut_level;
       // Post-peak stop: the load fell below the given fraction of the peak.
       const double frac = scene.failure.stop_at_load_fraction;
-      if (scene.failure.enabled && frac > 0 && peak_abs_load_ > 0 && state_.history.back().broken_bonds > 0 &&
+      if (scene.failure.enabled && frac > 0 && peak_abs_load_ > 0 &&
+          state_.history.back().broken_bonds > 0 &&
           std::abs(loaded_force(state_.history.back())) < frac * peak_abs_load_) {
         state_.finished = true;
         break;
@@ -423,7 +459,8 @@ RunSummary Simulation::run() {
   if (loaded_group_ >= 0) {
     const std::size_t base = 6 * static_cast<std::size_t>(loaded_group_);
     for (const auto& row : state_.history) {
-      const double ux = row.group_values[base + loaded_axis_], F = row.group_values[base + 3 + loaded_axis_];
+      const double ux = row.group_values[base + loaded_axis_],
+                   F = row.group_values[base + 3 + loaded_axis_];
       if (std::abs(F) > std::abs(summary.peak_load)) {
         summary.peak_load = F;
         summary.peak_displacement = ux;

@@ -21,12 +21,14 @@ namespace {
 
 // Does the open segment p→q cross the segment a→b (in the x-y plane)? Touching at an end point
 // of p→q does not count, so a notch lying on a plane of sites removes no bond to those sites.
-bool crosses(const double p[2], const double q[2], const std::array<double, 2>& a, const std::array<double, 2>& b) {
+bool crosses(const double p[2], const double q[2], const std::array<double, 2>& a,
+             const std::array<double, 2>& b) {
   auto cross = [](double ux, double uy, double vx, double vy) { return ux * vy - uy * vx; };
   const double rx = q[0] - p[0], ry = q[1] - p[1];
   const double sx = b[0] - a[0], sy = b[1] - a[1];
   const double denom = cross(rx, ry, sx, sy);
-  if (std::abs(denom) < 1e-14 * (std::abs(rx) + std::abs(ry)) * (std::abs(sx) + std::abs(sy))) return false;
+  if (std::abs(denom) < 1e-14 * (std::abs(rx) + std::abs(ry)) * (std::abs(sx) + std::abs(sy)))
+    return false;
   const double t = cross(a[0] - p[0], a[1] - p[1], sx, sy) / denom;  // along the bond
   const double u = cross(a[0] - p[0], a[1] - p[1], rx, ry) / denom;  // along the notch
   const double eps = 1e-9;
@@ -66,24 +68,28 @@ BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& p
   for (std::size_t i = 0; i < n; ++i) {
     const double* p = &particles.position[3 * i];
     auto& row = rows[i];
-    cells.for_each_neighbour(i, [&](std::size_t j, double) {
-      const double* q = &particles.position[3 * j];
-      const int dx = static_cast<int>(std::lround((q[0] - p[0]) / h));
-      const int dy = static_cast<int>(std::lround((q[1] - p[1]) / h));
-      const int dz = static_cast<int>(std::lround((q[2] - p[2]) / h));
-      const int d = direction_index(dx, dy, dz);
-      if (d < 0) return;
-      for (const auto* notch : notches)
-        if (crosses(p, q, notch->from, notch->to)) return;
-      for (const auto* delamination : delaminations)
-        if (crosses_delamination(p, q, *delamination)) return;
-      row.emplace_back(static_cast<std::uint8_t>(d), static_cast<std::int32_t>(j));
-    }, scratch);
+    cells.for_each_neighbour(
+        i,
+        [&](std::size_t j, double) {
+          const double* q = &particles.position[3 * j];
+          const int dx = static_cast<int>(std::lround((q[0] - p[0]) / h));
+          const int dy = static_cast<int>(std::lround((q[1] - p[1]) / h));
+          const int dz = static_cast<int>(std::lround((q[2] - p[2]) / h));
+          const int d = direction_index(dx, dy, dz);
+          if (d < 0) return;
+          for (const auto* notch : notches)
+            if (crosses(p, q, notch->from, notch->to)) return;
+          for (const auto* delamination : delaminations)
+            if (crosses_delamination(p, q, *delamination)) return;
+          row.emplace_back(static_cast<std::uint8_t>(d), static_cast<std::int32_t>(j));
+        },
+        scratch);
     std::sort(row.begin(), row.end());
     table.row_begin[i + 1] = table.row_begin[i] + static_cast<std::uint32_t>(row.size());
   }
   const std::size_t ends = table.row_begin[n];
-  if (ends > std::numeric_limits<std::uint32_t>::max() / 2) throw InputError("the scene has too many bonds");
+  if (ends > std::numeric_limits<std::uint32_t>::max() / 2)
+    throw InputError("the scene has too many bonds");
   table.neighbour.resize(ends);
   table.direction.resize(ends);
   table.state.assign(ends, kIntact);
@@ -104,7 +110,8 @@ std::size_t count_pairs(const BondTable& bonds) {
   return intact / 2;
 }
 
-BondConstants make_bond_constants(double radius, const std::vector<material::SpringConstants>& ply_springs,
+BondConstants make_bond_constants(double radius,
+                                  const std::vector<material::SpringConstants>& ply_springs,
                                   const std::vector<double>& ply_angles) {
   BondConstants c;
   c.num_plies = static_cast<int>(ply_springs.size());

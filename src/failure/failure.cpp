@@ -21,10 +21,13 @@ DamageGroup damage_group(const app::Model& m, std::size_t i, std::uint32_t b) {
   const int pi = m.particles.ply[i];
   if (pi != m.particles.ply[j]) return DamageGroup::interface;
   switch (bonds::family_in_ply(m.bonds.direction[b], m.plies[pi].angle)) {
-    case Family::a1: return DamageGroup::fibre;
+    case Family::a1:
+      return DamageGroup::fibre;
     case Family::a2:
-    case Family::a3: return DamageGroup::matrix;
-    default: return DamageGroup::shear;
+    case Family::a3:
+      return DamageGroup::matrix;
+    default:
+      return DamageGroup::shear;
   }
 }
 
@@ -32,32 +35,46 @@ namespace {
 
 // Energy calibration (THEORY.md §9): a crack plane normal to material axis n cuts, per 4R² of
 // area, one axial bond and four diagonals: G_c·4R² = R² s_c² (k_n + 4 k_d + 4 k_d').
-double energy_stretch(const material::SpringConstants& s, int normal_axis, double Gc, double radius) {
+double energy_stretch(const material::SpringConstants& s, int normal_axis, double Gc,
+                      double radius) {
   double k_sum = 0;
   switch (normal_axis) {
-    case 0: k_sum = s.k[0] + 4 * s.k[3] + 4 * s.k[4]; break;  // k1 + 4k7 + 4k11
-    case 1: k_sum = s.k[1] + 4 * s.k[3] + 4 * s.k[5]; break;  // k3 + 4k7 + 4k15
-    default: k_sum = s.k[2] + 4 * s.k[4] + 4 * s.k[5]; break; // k5 + 4k11 + 4k15
+    case 0:
+      k_sum = s.k[0] + 4 * s.k[3] + 4 * s.k[4];
+      break;  // k1 + 4k7 + 4k11
+    case 1:
+      k_sum = s.k[1] + 4 * s.k[3] + 4 * s.k[5];
+      break;  // k3 + 4k7 + 4k15
+    default:
+      k_sum = s.k[2] + 4 * s.k[4] + 4 * s.k[5];
+      break;  // k5 + 4k11 + 4k15
   }
   (void)radius;  // the R dependence enters through the k (∝ R): s_c ∝ R^(-1/2)
   return std::sqrt(4.0 * Gc / k_sum);
 }
 
 /// Critical stretch of `family` in a ply (material frame) under criterion c.
-double ply_stretch(const io::FailureCriterion& c, const app::PlyInfo& ply, const io::MaterialSpec& mat,
-                   Family family, double radius) {
+double ply_stretch(const io::FailureCriterion& c, const app::PlyInfo& ply,
+                   const io::MaterialSpec& mat, Family family, double radius) {
   const auto& e = mat.constants;
   using K = io::FailureCriterion::Kind;
   switch (c.kind) {
-    case K::none: return 0.0;
+    case K::none:
+      return 0.0;
     case K::strength:
       switch (family) {
-        case Family::a1: return c.Xt / e.E1;
-        case Family::a2: return c.Yt / e.E2;
-        case Family::a3: return c.Zt / e.E3;
-        case Family::d12: return c.S12 / (2 * e.G12);
-        case Family::d13: return c.S13 / (2 * e.G13);
-        case Family::d23: return c.S23 / (2 * e.G23);
+        case Family::a1:
+          return c.Xt / e.E1;
+        case Family::a2:
+          return c.Yt / e.E2;
+        case Family::a3:
+          return c.Zt / e.E3;
+        case Family::d12:
+          return c.S12 / (2 * e.G12);
+        case Family::d13:
+          return c.S13 / (2 * e.G13);
+        case Family::d23:
+          return c.S23 / (2 * e.G23);
       }
       return 0.0;
     case K::energy: {
@@ -65,28 +82,41 @@ double ply_stretch(const io::FailureCriterion& c, const app::PlyInfo& ply, const
       // diagonals: the weaker of the two planes they cross, with the mode II toughness.
       const double fibre_G = c.G1c;  // (a dedicated fibre toughness would go here)
       switch (family) {
-        case Family::a1: return energy_stretch(ply.springs, 0, fibre_G, radius);
-        case Family::a2: return energy_stretch(ply.springs, 1, c.G1c, radius);
-        case Family::a3: return energy_stretch(ply.springs, 2, c.G1c, radius);
-        case Family::d12: return std::min(energy_stretch(ply.springs, 0, c.G2c, radius), energy_stretch(ply.springs, 1, c.G2c, radius));
-        case Family::d13: return std::min(energy_stretch(ply.springs, 0, c.G2c, radius), energy_stretch(ply.springs, 2, c.G2c, radius));
-        case Family::d23: return std::min(energy_stretch(ply.springs, 1, c.G2c, radius), energy_stretch(ply.springs, 2, c.G2c, radius));
+        case Family::a1:
+          return energy_stretch(ply.springs, 0, fibre_G, radius);
+        case Family::a2:
+          return energy_stretch(ply.springs, 1, c.G1c, radius);
+        case Family::a3:
+          return energy_stretch(ply.springs, 2, c.G1c, radius);
+        case Family::d12:
+          return std::min(energy_stretch(ply.springs, 0, c.G2c, radius),
+                          energy_stretch(ply.springs, 1, c.G2c, radius));
+        case Family::d13:
+          return std::min(energy_stretch(ply.springs, 0, c.G2c, radius),
+                          energy_stretch(ply.springs, 2, c.G2c, radius));
+        case Family::d23:
+          return std::min(energy_stretch(ply.springs, 1, c.G2c, radius),
+                          energy_stretch(ply.springs, 2, c.G2c, radius));
       }
       return 0.0;
     }
     case K::stretch:
       switch (family) {
-        case Family::a1: return c.fibre;
+        case Family::a1:
+          return c.fibre;
         case Family::a2:
-        case Family::a3: return c.transverse;
-        default: return c.shear;
+        case Family::a3:
+          return c.transverse;
+        default:
+          return c.shear;
       }
   }
   return 0.0;
 }
 
 /// Interface bond (joins two plies): normal (±z) bonds open in mode I, inclined bonds in shear.
-double interface_stretch(const io::FailureCriterion& c, const app::Model& m, std::size_t i, std::size_t j, int d) {
+double interface_stretch(const io::FailureCriterion& c, const app::Model& m, std::size_t i,
+                         std::size_t j, int d) {
   const bool normal = kDirections[d].dx == 0 && kDirections[d].dy == 0;
   const auto& pi = m.plies[m.particles.ply[i]];
   const auto& pj = m.plies[m.particles.ply[j]];
@@ -96,18 +126,22 @@ double interface_stretch(const io::FailureCriterion& c, const app::Model& m, std
   switch (c.kind) {
     case K::strength: {
       if (normal) return c.Zt / (0.5 * (ei.E3 + ej.E3));
-      // Inclined interface bonds carry the interlaminar shear: use the mean out-of-plane shear modulus.
+      // Inclined interface bonds carry the interlaminar shear: use the mean out-of-plane shear
+      // modulus.
       const double G = 0.25 * (ei.G13 + ei.G23 + ej.G13 + ej.G23);
       return c.S13 / (2 * G);
     }
     case K::energy: {
-      // The interface plane is normal to z (material axis 3 in both 0° and 90° plies): average the two sides.
+      // The interface plane is normal to z (material axis 3 in both 0° and 90° plies): average the
+      // two sides.
       const double si = energy_stretch(pi.springs, 2, normal ? c.G1c : c.G2c, m.grid.radius);
       const double sj = energy_stretch(pj.springs, 2, normal ? c.G1c : c.G2c, m.grid.radius);
       return 0.5 * (si + sj);
     }
-    case K::stretch: return normal ? c.transverse : c.shear;
-    case K::none: return 0.0;
+    case K::stretch:
+      return normal ? c.transverse : c.shear;
+    case K::none:
+      return 0.0;
   }
   return 0.0;
 }
@@ -135,8 +169,10 @@ void check_failure_data(const io::Scene& scene) {
   for (std::size_t p = 0; p < scene.plies.size(); ++p) {
     const auto& mat = scene.materials[scene.plies[p].material];
     if (mat.failure.kind == io::FailureCriterion::Kind::none) {
-      throw InputError("materials.\"" + mat.name + "\".failure: failure is enabled but this material (laminate.plies[" +
-                       std::to_string(p) + "]) has no failure criterion; give one or set failure.enabled to false");
+      throw InputError("materials.\"" + mat.name +
+                       "\".failure: failure is enabled but this material (laminate.plies[" +
+                       std::to_string(p) +
+                       "]) has no failure criterion; give one or set failure.enabled to false");
     }
   }
 }
@@ -150,8 +186,8 @@ std::vector<double> critical_stretches(const app::Model& m) {
   for (std::size_t p = 0; p < m.plies.size(); ++p) {
     const auto& mat = m.scene.materials[m.plies[p].material];
     for (int d = 0; d < bonds::kNumDirections; ++d)
-      table[p * bonds::kNumDirections + d] =
-          ply_stretch(mat.failure, m.plies[p], mat, bonds::family_in_ply(d, m.plies[p].angle), m.grid.radius);
+      table[p * bonds::kNumDirections + d] = ply_stretch(
+          mat.failure, m.plies[p], mat, bonds::family_in_ply(d, m.plies[p].angle), m.grid.radius);
   }
   const double cov = m.scene.failure.scatter;
   const auto n = static_cast<std::ptrdiff_t>(m.particles.size());
@@ -168,7 +204,8 @@ std::vector<double> critical_stretches(const app::Model& m) {
         // Key the draw by the bond (lower particle index + its direction), the same at both ends.
         const std::uint64_t lo = std::min(i, j);
         const int dir_lo = i < j ? d : bonds::opposite(d);
-        const double factor = std::clamp(1.0 + cov * hashed_normal(m.scene.failure.seed, lo * 18 + dir_lo), 0.2, 1.8);
+        const double factor =
+            std::clamp(1.0 + cov * hashed_normal(m.scene.failure.seed, lo * 18 + dir_lo), 0.2, 1.8);
         s *= factor;
       }
       crit[b] = s;
@@ -177,8 +214,8 @@ std::vector<double> critical_stretches(const app::Model& m) {
   return crit;
 }
 
-std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds, const loading::Boundary& boundary,
-                                             std::size_t n) {
+std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds,
+                                             const loading::Boundary& boundary, std::size_t n) {
   std::vector<std::uint8_t> detached(n, 1);
   std::vector<std::size_t> stack;
   for (std::size_t i = 0; i < n; ++i) {
@@ -204,7 +241,8 @@ std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds, cons
   return detached;
 }
 
-double BondBreaker::max_ratio(const forces::LatticeView& v, const double* u, const std::vector<double>& crit) {
+double BondBreaker::max_ratio(const forces::LatticeView& v, const double* u,
+                              const std::vector<double>& crit) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
   double best = 0;
 #pragma omp parallel for schedule(static) reduction(max : best) if (n > core::kParallelMinParticles)
@@ -256,7 +294,8 @@ BreakResult BondBreaker::break_batch(bonds::BondTable& bonds, double fraction, b
     for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
       if (bonds.state[b] != bonds::kIntact) continue;
       const std::uint32_t mate = bonds.mate(b);
-      // The bond fails when either end's ratio (each with its own critical stretch) reaches the threshold.
+      // The bond fails when either end's ratio (each with its own critical stretch) reaches the
+      // threshold.
       if (std::max(ratio_[b], ratio_[mate]) >= threshold) {
         bonds.state[b] = bonds::kBroken;
         bonds.state[mate] = bonds::kBroken;
@@ -271,7 +310,8 @@ BreakResult BondBreaker::break_batch(bonds::BondTable& bonds, double fraction, b
     const int sign = dir.dx + dir.dy + dir.dz;
     // Owner of b: the particle whose row holds it.
     const std::size_t i = static_cast<std::size_t>(
-        std::upper_bound(bonds.row_begin.begin(), bonds.row_begin.end(), b) - bonds.row_begin.begin() - 1);
+        std::upper_bound(bonds.row_begin.begin(), bonds.row_begin.end(), b) -
+        bonds.row_begin.begin() - 1);
     r.broken += sever_diagonals(bonds, i, axis, sign);
     r.broken += sever_diagonals(bonds, static_cast<std::size_t>(bonds.neighbour[b]), axis, -sign);
   }

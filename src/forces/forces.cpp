@@ -1,9 +1,9 @@
 #include "lpm/forces/forces.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cmath>
 
 #include "lpm/core/reduce.hpp"
 #include "lpm/forces/bond_law.hpp"
@@ -14,8 +14,8 @@ using bonds::kDirections;
 using bonds::kIntact;
 using bonds::kNumDirections;
 
-LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply, std::size_t num_particles,
-                      const bonds::BondConstants& constants) {
+LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply,
+                      std::size_t num_particles, const bonds::BondConstants& constants) {
   LatticeView v;
   v.num_particles = num_particles;
   v.row_begin = bonds.row_begin.data();
@@ -34,16 +34,19 @@ struct BondGeometry {
   double unit[3];
 };
 
-inline BondGeometry geometry(const LatticeView& v, std::size_t i, std::uint32_t b, const double* u) {
+inline BondGeometry geometry(const LatticeView& v, std::size_t i, std::uint32_t b,
+                             const double* u) {
   const auto j = static_cast<std::size_t>(v.neighbour[b]);
   const int d = v.direction[b];
   BondGeometry g;
-  g.elongation = bond_elongation(v.constants->offset[d], u[3 * j] - u[3 * i], u[3 * j + 1] - u[3 * i + 1],
-                                 u[3 * j + 2] - u[3 * i + 2], v.constants->rest_length[kDirections[d].shell], g.unit);
+  g.elongation = bond_elongation(v.constants->offset[d], u[3 * j] - u[3 * i],
+                                 u[3 * j + 1] - u[3 * i + 1], u[3 * j + 2] - u[3 * i + 2],
+                                 v.constants->rest_length[kDirections[d].shell], g.unit);
   return g;
 }
 
-inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, double elongation, const double* sums) {
+inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, double elongation,
+                      const double* sums) {
   const auto j = static_cast<std::size_t>(v.neighbour[b]);
   const int d = v.direction[b];
   const int s = kDirections[d].shell;
@@ -52,7 +55,8 @@ inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, doub
   const std::size_t row_j = static_cast<std::size_t>(v.ply[j]) * kNumDirections + d;
   const double* Si = &sums[kShellSumStride * i + 2 * s];
   const double* Sj = &sums[kShellSumStride * j + 2 * s];
-  return bond_tension(c.k[row_i], c.k[row_j], c.T[row_i], c.T[row_j], elongation, Si[0], Si[1], Sj[0], Sj[1]);
+  return bond_tension(c.k[row_i], c.k[row_j], c.T[row_i], c.T[row_j], elongation, Si[0], Si[1],
+                      Sj[0], Sj[1]);
 }
 
 }  // namespace
@@ -61,8 +65,8 @@ namespace {
 
 // Bond geometry that never changes, per direction: reference bond vector and rest length
 // (THEORY.md §1), gathered into one small table (18 × 5 values, L1-resident) per call so the inner
-// loops index it by the bond end's direction byte instead of chasing offset[d], kDirections[d].shell
-// and rest_length[shell].
+// loops index it by the bond end's direction byte instead of chasing offset[d],
+// kDirections[d].shell and rest_length[shell].
 struct DirectionTable {
   double ox[kNumDirections], oy[kNumDirections], oz[kNumDirections], rest[kNumDirections];
   int shell[kNumDirections];
@@ -83,7 +87,8 @@ DirectionTable direction_table(const bonds::BondConstants& c) {
 // Per particle and shell: Σ h_b and Σ T_b h_b over intact bonds, where h_b = half_of(i, b) is the
 // half elongation (pass 1) or its directional derivative (pass 1 of the tangent).
 template <class HalfOf>
-void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, double* sums, HalfOf&& half_of) {
+void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, double* sums,
+                           HalfOf&& half_of) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
   const double* T = v.constants->T.data();
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
@@ -111,8 +116,9 @@ void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, doubl
 // staged the row into local arrays and ran sqrtpd/divpd on pairs of ends (SSE2) executed more
 // instructions and was measured slower (docs/performance.md, "Optimisation log").
 template <bool Nonlocal>
-inline void particle_force(const LatticeView& v, const DirectionTable& dt, const double* __restrict u,
-                           const double* __restrict sums, std::size_t i, double* __restrict f) {
+inline void particle_force(const LatticeView& v, const DirectionTable& dt,
+                           const double* __restrict u, const double* __restrict sums, std::size_t i,
+                           double* __restrict f) {
   const double* __restrict k = v.constants->k.data();
   const double* __restrict T = v.constants->T.data();
   const std::uint8_t* __restrict ply = v.ply;
@@ -140,7 +146,8 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt, const
       const int s = dt.shell[d];
       const double* Sj = &sums[kShellSumStride * j + 2 * s];
       const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
-      F = bond_tension(ki[d], kj[d], Ti[d], Tj[d], elongation, Si[2 * s], Si[2 * s + 1], Sj[0], Sj[1]);
+      F = bond_tension(ki[d], kj[d], Ti[d], Tj[d], elongation, Si[2 * s], Si[2 * s + 1], Sj[0],
+                       Sj[1]);
     } else {
       F = local_tension(ki[d], kj[d], elongation);
     }
@@ -155,11 +162,14 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt, const
 }
 
 template <bool Nonlocal>
-void force_pass(const LatticeView& v, const double* u, const double* sums, double* f, const BlockEpilogue* epilogue) {
+void force_pass(const LatticeView& v, const double* u, const double* sums, double* f,
+                const BlockEpilogue* epilogue) {
   const DirectionTable dt = direction_table(*v.constants);
   const std::size_t n = v.num_particles;
-  const auto blocks = static_cast<std::ptrdiff_t>((n + core::kReductionBlock - 1) / core::kReductionBlock);
-#pragma omp parallel for schedule(static) if (static_cast<std::ptrdiff_t>(n) > core::kParallelMinParticles)
+  const auto blocks =
+      static_cast<std::ptrdiff_t>((n + core::kReductionBlock - 1) / core::kReductionBlock);
+#pragma omp parallel for schedule(static) if (static_cast <std::ptrdiff_t>(n) > \
+                                              core::kParallelMinParticles)
   for (std::ptrdiff_t blk = 0; blk < blocks; ++blk) {
     const std::size_t lo = static_cast<std::size_t>(blk) * core::kReductionBlock;
     const std::size_t hi = std::min(n, lo + core::kReductionBlock);
@@ -203,8 +213,8 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
   }
 }
 
-void both_passes(const LatticeView& v, const double* u, double* sums, double* f, const BlockEpilogue* epilogue,
-                 bool zero_sums) {
+void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
+                 const BlockEpilogue* epilogue, bool zero_sums) {
   if (v.constants->nonlocal) {
     shell_sums_pass(v, u, sums);
     force_pass<true>(v, u, sums, f, epilogue);
@@ -218,7 +228,9 @@ void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
 
 }  // namespace
 
-void compute_shell_sums(const LatticeView& v, const double* u, double* sums) { shell_sums_pass(v, u, sums); }
+void compute_shell_sums(const LatticeView& v, const double* u, double* sums) {
+  shell_sums_pass(v, u, sums);
+}
 
 void compute_internal_forces(const LatticeView& v, const double* u, const double* sums, double* f) {
   // The general kernel: it reads the shell sums it is given, whatever the constants say.
@@ -229,7 +241,8 @@ void internal_forces(const LatticeView& v, const double* u, double* sums, double
   both_passes(v, u, sums, f, nullptr, true);
 }
 
-void internal_forces(const LatticeView& v, const double* u, double* sums, double* f, const BlockEpilogue& epilogue) {
+void internal_forces(const LatticeView& v, const double* u, double* sums, double* f,
+                     const BlockEpilogue& epilogue) {
   both_passes(v, u, sums, f, &epilogue, false);
 }
 
@@ -251,16 +264,19 @@ inline double energy_of(const LatticeView& v, std::size_t i, const double* u, co
 
 double strain_energy(const LatticeView& v, const double* u, const double* sums) {
   core::FixedOrderSum<1> sum(v.num_particles);
-  return sum([&](std::size_t i, std::array<double, 1>& acc) { acc[0] += energy_of(v, i, u, sums); })[0];
+  return sum(
+      [&](std::size_t i, std::array<double, 1>& acc) { acc[0] += energy_of(v, i, u, sums); })[0];
 }
 
 void particle_energy(const LatticeView& v, const double* u, const double* sums, double* energy) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
-  for (std::ptrdiff_t i = 0; i < n; ++i) energy[i] = energy_of(v, static_cast<std::size_t>(i), u, sums);
+  for (std::ptrdiff_t i = 0; i < n; ++i)
+    energy[i] = energy_of(v, static_cast<std::size_t>(i), u, sums);
 }
 
-void virial_stress(const LatticeView& v, const double* u, const double* sums, double volume, double* stress) {
+void virial_stress(const LatticeView& v, const double* u, const double* sums, double volume,
+                   double* stress) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
   const double scale = 1.0 / (2.0 * volume);
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
@@ -285,8 +301,8 @@ void virial_stress(const LatticeView& v, const double* u, const double* sums, do
   }
 }
 
-void apply_tangent(const LatticeView& v, const double* u, const double* sums, const double* p, double* dsums,
-                   double* out) {
+void apply_tangent(const LatticeView& v, const double* u, const double* sums, const double* p,
+                   double* dsums, double* out) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
   const auto& c = *v.constants;
   // Pass 1': directional derivatives of S and W.
@@ -307,7 +323,8 @@ void apply_tangent(const LatticeView& v, const double* u, const double* sums, co
       const int d = v.direction[b];
       const BondGeometry g = geometry(v, i, b, u);
       const double F = tension(v, i, b, g.elongation, sums);
-      const double dr[3] = {p[3 * j] - p[3 * i], p[3 * j + 1] - p[3 * i + 1], p[3 * j + 2] - p[3 * i + 2]};
+      const double dr[3] = {p[3 * j] - p[3 * i], p[3 * j + 1] - p[3 * i + 1],
+                            p[3 * j + 2] - p[3 * i + 2]};
       const double dL = g.unit[0] * dr[0] + g.unit[1] * dr[1] + g.unit[2] * dr[2];
       const double dF = tension(v, i, b, dL, dsums);
       const double length = g.elongation + c.rest_length[kDirections[d].shell];
@@ -322,8 +339,8 @@ void apply_tangent(const LatticeView& v, const double* u, const double* sums, co
   }
 }
 
-double bond_end_tension(const LatticeView& v, std::size_t i, std::uint32_t b, const double* u, const double* sums,
-                        double* elongation) {
+double bond_end_tension(const LatticeView& v, std::size_t i, std::uint32_t b, const double* u,
+                        const double* sums, double* elongation) {
   const BondGeometry g = geometry(v, i, b, u);
   if (elongation) *elongation = g.elongation;
   return tension(v, i, b, g.elongation, sums);

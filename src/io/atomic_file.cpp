@@ -20,7 +20,8 @@ std::filesystem::path temporary_path_for(const std::filesystem::path& target) {
 void commit_file(const std::filesystem::path& temporary, const std::filesystem::path& target) {
   const int fd = ::open(temporary.c_str(), O_RDONLY);
   if (fd < 0) {
-    throw RunError("cannot reopen '" + temporary.string() + "' to flush it: " + std::strerror(errno));
+    throw RunError("cannot reopen '" + temporary.string() +
+                   "' to flush it: " + std::strerror(errno));
   }
   const int sync_status = ::fsync(fd);
   ::close(fd);
@@ -30,7 +31,8 @@ void commit_file(const std::filesystem::path& temporary, const std::filesystem::
   if (std::rename(temporary.c_str(), target.c_str()) != 0) {
     const std::string reason = std::strerror(errno);
     std::filesystem::remove(temporary);
-    throw RunError("cannot rename '" + temporary.string() + "' to '" + target.string() + "': " + reason);
+    throw RunError("cannot rename '" + temporary.string() + "' to '" + target.string() +
+                   "': " + reason);
   }
 }
 
@@ -50,7 +52,8 @@ void ensure_writable_directory(const std::filesystem::path& directory, const std
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
   if (ec) {
-    throw InputError(what + ": cannot create directory '" + directory.string() + "': " + ec.message());
+    throw InputError(what + ": cannot create directory '" + directory.string() +
+                     "': " + ec.message());
   }
   if (!std::filesystem::is_directory(directory)) {
     throw InputError(what + ": '" + directory.string() + "' exists and is not a directory");

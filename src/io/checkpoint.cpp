@@ -14,7 +14,9 @@ namespace {
 
 constexpr const char* kKind = "lpm-dr run checkpoint";
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
 
 std::string join(const std::vector<std::string>& parts) {
   std::string s;
@@ -47,20 +49,25 @@ class Fingerprint {
     hashes_.push_back(size);
     hashes_.push_back(xxh64(data, size));
   }
-  std::uint64_t value() const { return xxh64(hashes_.data(), hashes_.size() * sizeof(std::uint64_t)); }
+  std::uint64_t value() const {
+    return xxh64(hashes_.data(), hashes_.size() * sizeof(std::uint64_t));
+  }
 
  private:
   std::vector<std::uint64_t> hashes_;
 };
 
-std::uint64_t get_u64_scalar(const H5Reader& in, const std::string& name) { return in.get_u64(name, 1)[0]; }
+std::uint64_t get_u64_scalar(const H5Reader& in, const std::string& name) {
+  return in.get_u64(name, 1)[0];
+}
 
 }  // namespace
 
 std::string model_defining_json(const std::string& config_text, const std::string& file) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(config_text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    j = nlohmann::json::parse(config_text, nullptr, /*allow_exceptions=*/true,
+                              /*ignore_comments=*/true);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(file + ": malformed JSON: " + e.what());
   }
@@ -106,7 +113,8 @@ std::uint64_t critical_hash(const std::vector<double>& critical) {
   return xxh64(critical.data(), critical.size() * sizeof(double));
 }
 
-ModelIdentity identify(const app::Model& model, const std::string& config_text, const std::vector<double>& critical) {
+ModelIdentity identify(const app::Model& model, const std::string& config_text,
+                       const std::vector<double>& critical) {
   ModelIdentity id;
   id.version = LPM_VERSION;
   id.title = model.scene.title;
@@ -158,9 +166,10 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
   out.put("bonds/state", bond_state);
 
   const std::size_t rows = s.history.size();
-  std::vector<std::int64_t> increment(rows), broken(rows), broken_now(rows), iterations(rows), by_group(4 * rows);
-  std::vector<double> load(rows), energy(rows), residual(rows), work(rows), released(rows), loss(rows), wall(rows),
-      groups;
+  std::vector<std::int64_t> increment(rows), broken(rows), broken_now(rows), iterations(rows),
+      by_group(4 * rows);
+  std::vector<double> load(rows), energy(rows), residual(rows), work(rows), released(rows),
+      loss(rows), wall(rows), groups;
   for (std::size_t r = 0; r < rows; ++r) {
     const auto& h = s.history[r];
     increment[r] = h.increment;
@@ -218,7 +227,8 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
     throw bad("not an lpm-dr run checkpoint (an lpm-dr archive of another kind)");
   const auto layout = in.scalar_i64("layout_version");
   if (layout < 1 || layout > kCheckpointLayoutVersion)
-    throw bad("checkpoint layout version " + std::to_string(layout) + " is not supported (this lpm-dr reads 1.." +
+    throw bad("checkpoint layout version " + std::to_string(layout) +
+              " is not supported (this lpm-dr reads 1.." +
               std::to_string(kCheckpointLayoutVersion) + ")");
 
   Checkpoint c;
@@ -243,8 +253,10 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
   const auto increment = in.scalar_i64("state/increment");
   const auto cut_level = in.scalar_i64("state/cut_level");
   if (increment < 1 || increment > id.increments + 1)
-    throw bad("state/increment " + std::to_string(increment) + " is outside 1.." + std::to_string(id.increments + 1));
-  if (cut_level < 0 || cut_level > 62) throw bad("state/cut_level " + std::to_string(cut_level) + " is out of range");
+    throw bad("state/increment " + std::to_string(increment) + " is outside 1.." +
+              std::to_string(id.increments + 1));
+  if (cut_level < 0 || cut_level > 62)
+    throw bad("state/cut_level " + std::to_string(cut_level) + " is out of range");
   s.increment = static_cast<int>(increment);
   s.cut_level = static_cast<int>(cut_level);
   s.lambda = in.scalar_f64("state/lambda");
@@ -282,7 +294,8 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
   for (std::size_t r = 0; r < rows; ++r) {
     auto& h = s.history[r];
     if (increment_col[r] < 1 || increment_col[r] > id.increments)
-      throw bad("history row " + std::to_string(r + 1) + " has increment " + std::to_string(increment_col[r]));
+      throw bad("history row " + std::to_string(r + 1) + " has increment " +
+                std::to_string(increment_col[r]));
     h.increment = static_cast<int>(increment_col[r]);
     h.load_factor = load[r];
     h.group_values.assign(groups.begin() + static_cast<std::ptrdiff_t>(r * per_row),
@@ -358,55 +371,66 @@ std::string scene_differences(const std::string& before_text, const std::string&
 }
 }  // namespace
 
-void check_compatible(const Checkpoint& c, const ModelIdentity& now, const std::filesystem::path& path) {
+void check_compatible(const Checkpoint& c, const ModelIdentity& now,
+                      const std::filesystem::path& path) {
   const auto& was = c.identity;
   const std::string where = "checkpoint " + quoted(path);
   if (was.version != now.version)
-    throw InputError(where + " was written by lpm-dr " + was.version + "; this is lpm-dr " + now.version +
+    throw InputError(where + " was written by lpm-dr " + was.version + "; this is lpm-dr " +
+                     now.version +
                      ": a resumed run is only bitwise identical with the same program version");
   if (was.scene_hash != now.scene_hash) {
-    const auto stem = [](const std::string& p) { return std::filesystem::path(p).filename().string(); };
+    const auto stem = [](const std::string& p) {
+      return std::filesystem::path(p).filename().string();
+    };
     const std::string differences = scene_differences(was.scene_json, now.scene_json);
     if (was.title != now.title || stem(was.config) != stem(now.config)) {
-      throw InputError(where + " belongs to a different scene: it was written for '" + was.title + "' (" + was.config +
-                       ", " + std::to_string(was.particles) + " particles, " + std::to_string(was.bond_ends / 2) +
-                       " bonds), not for '" + now.title + "' (" + now.config + ", " + std::to_string(now.particles) +
-                       " particles, " + std::to_string(now.bond_ends / 2) + " bonds); differences: " + differences);
+      throw InputError(where + " belongs to a different scene: it was written for '" + was.title +
+                       "' (" + was.config + ", " + std::to_string(was.particles) + " particles, " +
+                       std::to_string(was.bond_ends / 2) + " bonds), not for '" + now.title +
+                       "' (" + now.config + ", " + std::to_string(now.particles) + " particles, " +
+                       std::to_string(now.bond_ends / 2) + " bonds); differences: " + differences);
     }
-    throw InputError(where + " does not match the config: the model was edited since the checkpoint was written (" +
-                     differences +
-                     "); only title, output.* and solver.max_iterations may change on a restart");
+    throw InputError(
+        where +
+        " does not match the config: the model was edited since the checkpoint was written (" +
+        differences + "); only title, output.* and solver.max_iterations may change on a restart");
   }
-  if (was.particles != now.particles || was.bond_ends != now.bond_ends || was.groups != now.groups ||
-      was.increments != now.increments)
-    throw InputError(where + ": the model built from the config has " + std::to_string(now.particles) +
-                     " particles and " + std::to_string(now.bond_ends / 2) + " bonds, the checkpoint's had " +
+  if (was.particles != now.particles || was.bond_ends != now.bond_ends ||
+      was.groups != now.groups || was.increments != now.increments)
+    throw InputError(where + ": the model built from the config has " +
+                     std::to_string(now.particles) + " particles and " +
+                     std::to_string(now.bond_ends / 2) + " bonds, the checkpoint's had " +
                      std::to_string(was.particles) + " and " + std::to_string(was.bond_ends / 2) +
                      " (same config, but this program builds the model differently)");
   if (was.model_fingerprint != now.model_fingerprint)
-    throw InputError(where + ": the model built from the same config differs from the checkpoint's (lattice, bonds, "
-                             "constants or boundary; this program builds the model differently)");
+    throw InputError(
+        where +
+        ": the model built from the same config differs from the checkpoint's (lattice, bonds, "
+        "constants or boundary; this program builds the model differently)");
   if (was.critical_hash != now.critical_hash)
-    throw InputError(where + ": the critical bond stretches computed from the same config differ from the "
-                             "checkpoint's (this program derives them differently)");
+    throw InputError(where +
+                     ": the critical bond stretches computed from the same config differ from the "
+                     "checkpoint's (this program derives them differently)");
 }
 
 void check_bond_states(const app::Model& model, std::span<const std::uint8_t> state,
                        const std::filesystem::path& path) {
   const auto& bonds = model.bonds;
   if (state.size() != bonds.num_bond_ends())
-    throw InputError("checkpoint " + quoted(path) + ": " + std::to_string(state.size()) + " bond states, the model has " +
-                     std::to_string(bonds.num_bond_ends()) + " bond ends");
+    throw InputError("checkpoint " + quoted(path) + ": " + std::to_string(state.size()) +
+                     " bond states, the model has " + std::to_string(bonds.num_bond_ends()) +
+                     " bond ends");
   for (std::size_t b = 0; b < state.size(); ++b) {
     if (state[b] != bonds::kIntact && state[b] != bonds::kBroken)
-      throw InputError("checkpoint " + quoted(path) + ": bond end " + std::to_string(b) + " has the invalid state " +
-                       std::to_string(state[b]));
+      throw InputError("checkpoint " + quoted(path) + ": bond end " + std::to_string(b) +
+                       " has the invalid state " + std::to_string(state[b]));
   }
   for (std::size_t i = 0; i < model.particles.size(); ++i)
     for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
       if (static_cast<std::size_t>(bonds.neighbour[b]) > i && state[b] != state[bonds.mate(b)])
-        throw InputError("checkpoint " + quoted(path) + ": the two ends of a bond of particle " + std::to_string(i) +
-                         " disagree on whether it is broken");
+        throw InputError("checkpoint " + quoted(path) + ": the two ends of a bond of particle " +
+                         std::to_string(i) + " disagree on whether it is broken");
 }
 
 }  // namespace lpm::io

@@ -66,7 +66,8 @@ bool looks_like_typo(std::string candidate, std::string key) {
 void JsonObject::fail(const std::string& key, const std::string& expected) const {
   std::string got = has(key) ? describe(value_.at(key)) : "nothing (the key is missing)";
   if (!has(key)) {
-    // A present key that nothing has read and that looks like the missing one is most likely a typo.
+    // A present key that nothing has read and that looks like the missing one is most likely a
+    // typo.
     for (auto it = value_.begin(); it != value_.end(); ++it) {
       if (used_.count(it.key()) || it.key().size() > 64) continue;
       if (looks_like_typo(it.key(), key)) {
@@ -79,10 +80,13 @@ void JsonObject::fail(const std::string& key, const std::string& expected) const
 }
 
 void JsonObject::fail_here(const std::string& message) const {
-  throw InputError(file_ + ": " + (path_.empty() ? std::string("top level") : path_) + ": " + message);
+  throw InputError(file_ + ": " + (path_.empty() ? std::string("top level") : path_) + ": " +
+                   message);
 }
 
-bool JsonObject::has(const std::string& key) const { return value_.contains(key); }
+bool JsonObject::has(const std::string& key) const {
+  return value_.contains(key);
+}
 
 const json& JsonObject::raw(const std::string& key) {
   if (!has(key)) fail(key, "a value");
@@ -125,8 +129,10 @@ std::int64_t JsonObject::integer(const std::string& key, std::int64_t fallback, 
                                  std::int64_t max) {
   if (!has(key)) return fallback;
   const json& v = raw(key);
-  const std::string range = "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
-  if (!v.is_number_integer() && !(v.is_number_float() && std::nearbyint(v.get<double>()) == v.get<double>()))
+  const std::string range =
+      "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  if (!v.is_number_integer() &&
+      !(v.is_number_float() && std::nearbyint(v.get<double>()) == v.get<double>()))
     fail(key, range);
   const double d = v.get<double>();
   if (d < static_cast<double>(min) || d > static_cast<double>(max)) fail(key, range);

@@ -19,7 +19,8 @@ std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const app::Mod
   if (n == 0) return out;
   const auto& grid = model.grid;
   if (spec.kind == ProfileSpec::Kind::line) {
-    const int a1 = spec.axis == 0 ? 1 : 0, a2 = spec.axis == 2 ? 1 : 2;  // the other two axes, in order
+    const int a1 = spec.axis == 0 ? 1 : 0,
+              a2 = spec.axis == 2 ? 1 : 2;  // the other two axes, in order
     // The existing column nearest to `at`: smallest distance, then smallest site indices.
     double best = std::numeric_limits<double>::infinity();
     std::int32_t bi = 0, bj = 0;
@@ -34,9 +35,11 @@ std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const app::Mod
       }
     }
     for (std::size_t p = 0; p < n; ++p)
-      if (ps.site[3 * p + a1] == bi && ps.site[3 * p + a2] == bj) out.push_back(static_cast<std::int32_t>(p));
+      if (ps.site[3 * p + a1] == bi && ps.site[3 * p + a2] == bj)
+        out.push_back(static_cast<std::int32_t>(p));
     std::sort(out.begin(), out.end(), [&](std::int32_t x, std::int32_t y) {
-      return ps.site[3 * static_cast<std::size_t>(x) + spec.axis] < ps.site[3 * static_cast<std::size_t>(y) + spec.axis];
+      return ps.site[3 * static_cast<std::size_t>(x) + spec.axis] <
+             ps.site[3 * static_cast<std::size_t>(y) + spec.axis];
     });
   } else {
     const int a = spec.axis, a1 = a == 0 ? 1 : 0, a2 = a == 2 ? 1 : 2;
@@ -79,10 +82,11 @@ std::vector<std::pair<std::string, std::string>> format_profiles(const app::Mode
       const double* x = &model.particles.position[3 * p];
       const double* d = &u[3 * p];
       const double* s = &stress[6 * p];
-      const int written = std::snprintf(line, sizeof line,
-                                        "%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d\n",
-                                        x[0], x[1], x[2], d[0], d[1], d[2], s[0], s[1], s[2], s[3], s[4], s[5],
-                                        static_cast<int>(model.particles.ply[p]));
+      const int written = std::snprintf(
+          line, sizeof line,
+          "%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d\n", x[0],
+          x[1], x[2], d[0], d[1], d[2], s[0], s[1], s[2], s[3], s[4], s[5],
+          static_cast<int>(model.particles.ply[p]));
       text.append(line, static_cast<std::size_t>(std::max(written, 0)));
     }
     files.emplace_back(spec.name, std::move(text));
@@ -90,13 +94,15 @@ std::vector<std::pair<std::string, std::string>> format_profiles(const app::Mode
   return files;
 }
 
-int write_profiles(const std::filesystem::path& directory, const app::Model& model, const std::vector<double>& u) {
+int write_profiles(const std::filesystem::path& directory, const app::Model& model,
+                   const std::vector<double>& u) {
   const auto files = format_profiles(model, u);
   if (files.empty()) return 0;
   const auto dir = directory / "profiles";
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (ec) throw RunError("cannot create the profiles directory '" + dir.string() + "': " + ec.message());
+  if (ec)
+    throw RunError("cannot create the profiles directory '" + dir.string() + "': " + ec.message());
   for (const auto& [name, text] : files) write_file_atomically(dir / (name + ".csv"), text);
   return static_cast<int>(files.size());
 }

@@ -13,14 +13,19 @@ namespace lpm::io {
 
 using nlohmann::json;
 
-const char* units_name(Units u) { return u == Units::SI ? "SI" : "mm-N-MPa"; }
+const char* units_name(Units u) {
+  return u == Units::SI ? "SI" : "mm-N-MPa";
+}
 
 double LoadDistribution::evaluate(double x, double y) const {
   constexpr double pi = 3.14159265358979323846;
   switch (profile) {
-    case Profile::uniform: return 1.0;
-    case Profile::sinusoidal_x: return std::sin(pi * (x - origin[0]) / span[0]);
-    case Profile::sinusoidal_y: return std::sin(pi * (y - origin[1]) / span[1]);
+    case Profile::uniform:
+      return 1.0;
+    case Profile::sinusoidal_x:
+      return std::sin(pi * (x - origin[0]) / span[0]);
+    case Profile::sinusoidal_y:
+      return std::sin(pi * (y - origin[1]) / span[1]);
     case Profile::bisinusoidal:
       return std::sin(pi * (x - origin[0]) / span[0]) * std::sin(pi * (y - origin[1]) / span[1]);
   }
@@ -29,10 +34,14 @@ double LoadDistribution::evaluate(double x, double y) const {
 
 const char* profile_name(LoadDistribution::Profile p) {
   switch (p) {
-    case LoadDistribution::Profile::uniform: return "uniform";
-    case LoadDistribution::Profile::sinusoidal_x: return "sinusoidal_x";
-    case LoadDistribution::Profile::sinusoidal_y: return "sinusoidal_y";
-    case LoadDistribution::Profile::bisinusoidal: return "bisinusoidal";
+    case LoadDistribution::Profile::uniform:
+      return "uniform";
+    case LoadDistribution::Profile::sinusoidal_x:
+      return "sinusoidal_x";
+    case LoadDistribution::Profile::sinusoidal_y:
+      return "sinusoidal_y";
+    case LoadDistribution::Profile::bisinusoidal:
+      return "bisinusoidal";
   }
   return "uniform";
 }
@@ -102,7 +111,10 @@ MaterialSpec parse_material(const std::string& name, JsonObject m) {
   if (m.has("E") || m.has("nu")) {
     spec.isotropic_input = true;
     for (const char* key : {"E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13", "nu23"}) {
-      if (m.has(key)) m.fail_here(std::string("give either \"E\" and \"nu\" (isotropic) or the nine orthotropic constants, not both (found \"") + key + "\")");
+      if (m.has(key))
+        m.fail_here(std::string("give either \"E\" and \"nu\" (isotropic) or the nine orthotropic "
+                                "constants, not both (found \"") +
+                    key + "\")");
     }
     const double E = m.positive("E");
     const double nu = m.number("nu");
@@ -120,8 +132,9 @@ MaterialSpec parse_material(const std::string& name, JsonObject m) {
     c.nu13 = m.number("nu13");
     c.nu23 = m.number("nu23");
   }
-  spec.closure = m.choice("closure", {"tensor", "cyclic"}, "tensor") == "cyclic" ? material::Closure::cyclic
-                                                                              : material::Closure::tensor;
+  spec.closure = m.choice("closure", {"tensor", "cyclic"}, "tensor") == "cyclic"
+                     ? material::Closure::cyclic
+                     : material::Closure::tensor;
   if (m.has("failure")) spec.failure = parse_criterion(m.object("failure"), false);
   m.finish();
   return spec;
@@ -133,7 +146,8 @@ RegionSpec parse_region(JsonObject r) {
   for (const char* known : {"face", "box", "layers"})
     if (r.has(known)) r.raw(known);  // marks it as used, so finish() names only the unknown keys
   r.finish();
-  if (r.has("face") == r.has("box")) r.fail_here("a region needs exactly one of \"face\" or \"box\"");
+  if (r.has("face") == r.has("box"))
+    r.fail_here("a region needs exactly one of \"face\" or \"box\"");
   if (r.has("face")) {
     region.kind = RegionSpec::Kind::face;
     const std::string face = r.choice("face", {"x-", "x+", "y-", "y+", "z-", "z+"}, "");
@@ -153,7 +167,8 @@ RegionSpec parse_region(JsonObject r) {
       }
     }
     for (int a = 0; a < 3; ++a) {
-      if (region.lo[a] > region.hi[a]) r.fail("box", "a first corner below the second in every coordinate (" + expected + ")");
+      if (region.lo[a] > region.hi[a])
+        r.fail("box", "a first corner below the second in every coordinate (" + expected + ")");
     }
   }
   r.finish();
@@ -164,17 +179,21 @@ GroupSpec parse_group(JsonObject g) {
   GroupSpec group;
   group.name = g.string("name");
   if (group.name.empty() || group.name.find_first_of(", \"\n\t") != std::string::npos)
-    g.fail("name", "a non-empty name without spaces, commas or quotes (it becomes CSV column names)");
+    g.fail("name",
+           "a non-empty name without spaces, commas or quotes (it becomes CSV column names)");
   group.region = parse_region(g.object("region"));
-  auto claim = [&](int axis, Prescription p, double value, const JsonObject& where, const std::string& key) {
+  auto claim = [&](int axis, Prescription p, double value, const JsonObject& where,
+                   const std::string& key) {
     if (group.prescription[axis] != Prescription::none)
-      where.fail(key, "each component prescribed once per group (component " + kAxes[axis] + " is given twice)");
+      where.fail(key, "each component prescribed once per group (component " + kAxes[axis] +
+                          " is given twice)");
     group.prescription[axis] = p;
     group.value[axis] = value;
   };
   if (g.has("fix")) {
     const json& fix = g.raw("fix");
-    if (!fix.is_array() || fix.empty()) g.fail("fix", "a non-empty array of components such as [\"x\", \"y\", \"z\"]");
+    if (!fix.is_array() || fix.empty())
+      g.fail("fix", "a non-empty array of components such as [\"x\", \"y\", \"z\"]");
     for (std::size_t i = 0; i < fix.size(); ++i) {
       const int a = fix[i].is_string() ? axis_index(fix[i].get<std::string>()) : -1;
       if (a < 0)
@@ -183,9 +202,10 @@ GroupSpec parse_group(JsonObject g) {
       claim(a, Prescription::displacement, 0.0, g, "fix");
     }
   }
-  for (const auto& [key, kind] : {std::pair{std::string("displacement"), Prescription::displacement},
-                                  std::pair{std::string("force"), Prescription::force},
-                                  std::pair{std::string("traction"), Prescription::force}}) {
+  for (const auto& [key, kind] :
+       {std::pair{std::string("displacement"), Prescription::displacement},
+        std::pair{std::string("force"), Prescription::force},
+        std::pair{std::string("traction"), Prescription::force}}) {
     if (!g.has(key)) continue;
     JsonObject values = g.object(key);
     for (int a = 0; a < 3; ++a) {
@@ -199,20 +219,25 @@ GroupSpec parse_group(JsonObject g) {
   if (g.has("distribution")) {
     if (std::none_of(group.prescription.begin(), group.prescription.end(),
                      [](Prescription p) { return p == Prescription::force; }))
-      g.fail_here("\"distribution\" shapes a \"force\" or \"traction\", but this group prescribes neither");
+      g.fail_here(
+          "\"distribution\" shapes a \"force\" or \"traction\", but this group prescribes neither");
     JsonObject d = g.object("distribution");
     auto& dist = group.distribution;
-    const std::string profile = d.choice("profile", {"uniform", "sinusoidal_x", "sinusoidal_y", "bisinusoidal"}, "");
-    if (profile.empty()) d.fail("profile", "one of \"uniform\", \"sinusoidal_x\", \"sinusoidal_y\", \"bisinusoidal\"");
+    const std::string profile =
+        d.choice("profile", {"uniform", "sinusoidal_x", "sinusoidal_y", "bisinusoidal"}, "");
+    if (profile.empty())
+      d.fail("profile", "one of \"uniform\", \"sinusoidal_x\", \"sinusoidal_y\", \"bisinusoidal\"");
     auto positive_span = [&](std::size_t count) {
-      const std::string expected = count == 1 ? "an array of 1 positive number (the half-wavelength)"
-                                              : "an array of 2 positive numbers [a, b] (the half-wavelengths along x and y)";
+      const std::string expected =
+          count == 1 ? "an array of 1 positive number (the half-wavelength)"
+                     : "an array of 2 positive numbers [a, b] (the half-wavelengths along x and y)";
       if (!d.has("span")) d.fail("span", expected);
       const json& v = d.raw("span");
       if (!v.is_array() || v.size() != count) d.fail("span", expected);
       std::vector<double> out;
       for (const auto& e : v) {
-        if (!e.is_number() || !std::isfinite(e.get<double>()) || !(e.get<double>() > 0)) d.fail("span", expected);
+        if (!e.is_number() || !std::isfinite(e.get<double>()) || !(e.get<double>() > 0))
+          d.fail("span", expected);
         out.push_back(e.get<double>());
       }
       return out;
@@ -247,16 +272,20 @@ GroupSpec parse_group(JsonObject g) {
 ProfileSpec parse_profile(JsonObject p) {
   ProfileSpec spec;
   spec.name = p.string("name");
-  const bool plain = !spec.name.empty() && spec.name.size() <= 100 && spec.name.front() != '.' &&
-                     std::all_of(spec.name.begin(), spec.name.end(), [](char c) {
-                       return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
-                     });
+  const bool plain =
+      !spec.name.empty() && spec.name.size() <= 100 && spec.name.front() != '.' &&
+      std::all_of(spec.name.begin(), spec.name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+      });
   if (!plain)
-    p.fail("name", "a file name of letters, digits, '_', '-' and '.' (not starting with '.'); it becomes profiles/<name>.csv");
+    p.fail("name",
+           "a file name of letters, digits, '_', '-' and '.' (not starting with '.'); it becomes "
+           "profiles/<name>.csv");
   for (const char* known : {"line", "plane"})
     if (p.has(known)) p.raw(known);
   p.finish();
-  if (p.has("line") == p.has("plane")) p.fail_here("a profile needs exactly one of \"line\" or \"plane\"");
+  if (p.has("line") == p.has("plane"))
+    p.fail_here("a profile needs exactly one of \"line\" or \"plane\"");
   if (p.has("line")) {
     spec.kind = ProfileSpec::Kind::line;
     JsonObject l = p.object("line");
@@ -264,11 +293,13 @@ ProfileSpec parse_profile(JsonObject p) {
     if (axis.empty()) l.fail("axis", "one of \"x\", \"y\", \"z\" (the direction of the line)");
     spec.axis = axis_index(axis);
     static constexpr const char* other[] = {"[y, z]", "[x, z]", "[x, y]"};
-    if (!l.has("at")) l.fail("at", std::string("the line's other two coordinates ") + other[spec.axis]);
+    if (!l.has("at"))
+      l.fail("at", std::string("the line's other two coordinates ") + other[spec.axis]);
     const json& at = l.raw("at");
     if (!at.is_array() || at.size() != 2 || !at[0].is_number() || !at[1].is_number() ||
         !std::isfinite(at[0].get<double>()) || !std::isfinite(at[1].get<double>()))
-      l.fail("at", std::string("an array of 2 numbers, the line's other two coordinates ") + other[spec.axis]);
+      l.fail("at", std::string("an array of 2 numbers, the line's other two coordinates ") +
+                       other[spec.axis]);
     spec.at = {at[0].get<double>(), at[1].get<double>()};
     l.finish();
   } else {
@@ -291,7 +322,8 @@ std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::si
     if (text[i] == '\n') {
       ++line;
       column = 1;
-    } else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) {  // not a UTF-8 continuation byte
+    } else if ((static_cast<unsigned char>(text[i]) & 0xC0) !=
+               0x80) {  // not a UTF-8 continuation byte
       ++column;
     }
   }
@@ -320,14 +352,16 @@ class StrictDomBuilder : public nlohmann::json_sax<json> {
   bool end_array() override { return close(); }
   bool key(string_t& k) override {
     if (stack_.back().value->contains(k)) {
-      error_ = path_to(k) + ": the key appears twice in the same object (only one value would be used; "
+      error_ = path_to(k) +
+               ": the key appears twice in the same object (only one value would be used; "
                "remove the other)";
       return false;
     }
     key_ = k;
     return true;
   }
-  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& e) override {
+  bool parse_error(std::size_t position, const std::string&,
+                   const nlohmann::detail::exception& e) override {
     error_position_ = position;
     std::string what = e.what();
     // Drop nlohmann's "[json.exception...] " tag and its own "parse error at line L, column C: ".
@@ -407,12 +441,14 @@ class StrictDomBuilder : public nlohmann::json_sax<json> {
 // Where a parse error points: nlohmann reports the last character it read, which for an
 // unexpected multi-character token (a string, number or literal) is that token's last character;
 // point at its first character instead, like compilers do.
-std::size_t error_offset(const std::string& text, std::size_t last_read, const std::string& message) {
+std::size_t error_offset(const std::string& text, std::size_t last_read,
+                         const std::string& message) {
   if (last_read >= text.size()) return last_read;
   std::string token;  // what nlohmann found unexpected ("string literal", "','", ...)
   if (auto p = message.find("unexpected "); p != std::string::npos) {
-    token = message.substr(p + 11, message.find(';', p) == std::string::npos ? std::string::npos
-                                                                               : message.find(';', p) - p - 11);
+    token = message.substr(p + 11, message.find(';', p) == std::string::npos
+                                       ? std::string::npos
+                                       : message.find(';', p) - p - 11);
   } else if (message.rfind("number overflow", 0) == 0) {
     token = "number literal";
   }
@@ -426,8 +462,8 @@ std::size_t error_offset(const std::string& text, std::size_t last_read, const s
     return last_read;
   }
   if (token.empty() && message.find("invalid literal") != std::string::npos) token = "literal";
-  if (token == "number literal" || token == "true literal" || token == "false literal" || token == "null literal" ||
-      token == "literal") {
+  if (token == "number literal" || token == "true literal" || token == "false literal" ||
+      token == "null literal" || token == "literal") {
     std::size_t j = last_read;
     while (j > 0 && (std::isalnum(static_cast<unsigned char>(text[j - 1])) || text[j - 1] == '.' ||
                      text[j - 1] == '+' || text[j - 1] == '-'))
@@ -445,7 +481,8 @@ json parse_json(const std::string& text, const std::string& file) {
   if (ok) return root;
   if (auto position = builder.error_position()) {
     // `position` counts the characters read, the offending one included.
-    const std::size_t offset = error_offset(text, *position > 0 ? *position - 1 : 0, builder.error());
+    const std::size_t offset =
+        error_offset(text, *position > 0 ? *position - 1 : 0, builder.error());
     const auto [line, column] = line_column(text, offset);
     throw InputError(file + ":" + std::to_string(line) + ":" + std::to_string(column) +
                      ": malformed JSON: " + builder.error());
@@ -494,7 +531,8 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
         if (scene.materials[m].name == name) ply.material = static_cast<int>(m);
       if (ply.material < 0) {
         std::string known;
-        for (const auto& m : scene.materials) known += (known.empty() ? "\"" : ", \"") + m.name + "\"";
+        for (const auto& m : scene.materials)
+          known += (known.empty() ? "\"" : ", \"") + m.name + "\"";
         p.fail("material", "the name of a material defined in \"materials\" (" + known + ")");
       }
       ply.angle = p.number("angle", 0.0);
@@ -504,7 +542,8 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
     }
     if (laminate.has("interface")) {
       JsonObject itf = laminate.object("interface");
-      if (itf.has("failure")) scene.interface_failure = parse_criterion(itf.object("failure"), true);
+      if (itf.has("failure"))
+        scene.interface_failure = parse_criterion(itf.object("failure"), true);
       itf.finish();
     }
     laminate.finish();
@@ -518,7 +557,8 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
       const json& cutouts = specimen.raw("cutouts");
       if (!cutouts.is_array()) specimen.fail("cutouts", "an array of cut-outs");
       for (std::size_t i = 0; i < cutouts.size(); ++i) {
-        JsonObject c(cutouts[i], specimen.child_path("cutouts") + "[" + std::to_string(i) + "]", file);
+        JsonObject c(cutouts[i], specimen.child_path("cutouts") + "[" + std::to_string(i) + "]",
+                     file);
         CutoutSpec cut;
         const std::string type = c.choice("type", {"hole", "notch", "delamination"}, "");
         if (type.empty()) c.fail("type", "\"hole\", \"notch\" or \"delamination\"");
@@ -540,7 +580,9 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
           cut.from = {std::min(from[0], to[0]), std::min(from[1], to[1])};
           cut.to = {std::max(from[0], to[0]), std::max(from[1], to[1])};
           if (!(cut.to[0] > cut.from[0]) || !(cut.to[1] > cut.from[1]))
-            c.fail("to", "the opposite corner of a rectangle of non-zero area (x and y both different from \"from\")");
+            c.fail("to",
+                   "the opposite corner of a rectangle of non-zero area (x and y both different "
+                   "from \"from\")");
         }
         c.finish();
         scene.cutouts.push_back(cut);
@@ -552,13 +594,15 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
   {
     if (!top.has("boundary")) top.fail("boundary", "a non-empty array of boundary groups");
     const json& boundary = top.raw("boundary");
-    if (!boundary.is_array() || boundary.empty()) top.fail("boundary", "a non-empty array of boundary groups");
+    if (!boundary.is_array() || boundary.empty())
+      top.fail("boundary", "a non-empty array of boundary groups");
     for (std::size_t i = 0; i < boundary.size(); ++i) {
       JsonObject g(boundary[i], "boundary[" + std::to_string(i) + "]", file);
       scene.groups.push_back(parse_group(g));
       for (std::size_t k = 0; k + 1 < scene.groups.size(); ++k) {
         if (scene.groups[k].name == scene.groups.back().name)
-          g.fail("name", "a name not used by another group (\"" + scene.groups.back().name + "\" is boundary[" + std::to_string(k) + "] already)");
+          g.fail("name", "a name not used by another group (\"" + scene.groups.back().name +
+                             "\" is boundary[" + std::to_string(k) + "] already)");
       }
     }
   }
@@ -575,8 +619,10 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
                               ? SolverMethod::adr
                               : SolverMethod::newton_pcg;
     scene.solver.tolerance = solver.positive("tolerance", scene.solver.tolerance);
-    if (scene.solver.tolerance >= 1.0) solver.fail("tolerance", "a relative tolerance below 1 (e.g. 1e-6)");
-    scene.solver.max_iterations = solver.integer("max_iterations", scene.solver.max_iterations, 1, std::int64_t{1} << 50);
+    if (scene.solver.tolerance >= 1.0)
+      solver.fail("tolerance", "a relative tolerance below 1 (e.g. 1e-6)");
+    scene.solver.max_iterations =
+        solver.integer("max_iterations", scene.solver.max_iterations, 1, std::int64_t{1} << 50);
     solver.finish();
   }
 
@@ -586,7 +632,8 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
     fc.enabled = f.boolean("enabled", true);
     fc.batch_fraction = f.positive("batch_fraction", fc.batch_fraction);
     if (fc.batch_fraction > 1.0) f.fail("batch_fraction", "a fraction in (0, 1]");
-    fc.max_rebalances = static_cast<int>(f.integer("max_rebalances", fc.max_rebalances, 1, 100000000));
+    fc.max_rebalances =
+        static_cast<int>(f.integer("max_rebalances", fc.max_rebalances, 1, 100000000));
     fc.overshoot = f.positive("overshoot", fc.overshoot);
     fc.cleave = f.boolean("cleave", fc.cleave);
     fc.min_increment_fraction = f.positive("min_increment_fraction", fc.min_increment_fraction);
@@ -607,36 +654,40 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
       if (dir.empty()) o.fail("directory", "a non-empty directory path");
       scene.output.directory = dir;
     }
-    scene.output.vtk_every = static_cast<int>(o.integer("vtk_every", scene.output.vtk_every, 0, 100000000));
-    scene.output.checkpoint_every =
-        static_cast<int>(o.integer("checkpoint_every", scene.output.checkpoint_every, 0, 100000000));
+    scene.output.vtk_every =
+        static_cast<int>(o.integer("vtk_every", scene.output.vtk_every, 0, 100000000));
+    scene.output.checkpoint_every = static_cast<int>(
+        o.integer("checkpoint_every", scene.output.checkpoint_every, 0, 100000000));
     if (o.has("fields")) {
       const json& fields = o.raw("fields");
-      const std::vector<std::string> known{"displacement", "damage", "damage_by_family", "ply", "stress"};
+      const std::vector<std::string> known{"displacement", "damage", "damage_by_family", "ply",
+                                           "stress"};
       std::string list;
       for (const auto& k : known) list += (list.empty() ? "\"" : ", \"") + k + "\"";
       if (!fields.is_array()) o.fail("fields", "an array of field names (" + list + ")");
       scene.output.fields.clear();
       for (std::size_t i = 0; i < fields.size(); ++i) {
         const json& f = fields[i];
-        if (!f.is_string() || std::find(known.begin(), known.end(), f.get<std::string>()) == known.end())
-          throw InputError(file + ": " + o.child_path("fields") + "[" + std::to_string(i) + "]: expected one of " +
-                           list + ", got " + describe(f));
+        if (!f.is_string() ||
+            std::find(known.begin(), known.end(), f.get<std::string>()) == known.end())
+          throw InputError(file + ": " + o.child_path("fields") + "[" + std::to_string(i) +
+                           "]: expected one of " + list + ", got " + describe(f));
         scene.output.fields.push_back(f.get<std::string>());
       }
     }
     scene.output.broken_bond_lines = o.boolean("broken_bonds", false);
     if (o.has("profiles")) {
       const json& profiles = o.raw("profiles");
-      if (!profiles.is_array()) o.fail("profiles", "an array of profiles ({\"name\": ..., \"line\" or \"plane\": ...})");
+      if (!profiles.is_array())
+        o.fail("profiles", "an array of profiles ({\"name\": ..., \"line\" or \"plane\": ...})");
       const double extent[3] = {scene.length, scene.width, scene.thickness()};
       for (std::size_t i = 0; i < profiles.size(); ++i) {
         JsonObject p(profiles[i], o.child_path("profiles") + "[" + std::to_string(i) + "]", file);
         auto spec = parse_profile(p);
         for (std::size_t k = 0; k < scene.output.profiles.size(); ++k)
           if (scene.output.profiles[k].name == spec.name)
-            p.fail("name", "a name not used by another profile (\"" + spec.name + "\" is " + o.child_path("profiles") +
-                               "[" + std::to_string(k) + "] already)");
+            p.fail("name", "a name not used by another profile (\"" + spec.name + "\" is " +
+                               o.child_path("profiles") + "[" + std::to_string(k) + "] already)");
         // The coordinates must lie on the specimen [0, length] x [0, width] x [0, thickness].
         const int axes[2][2] = {{spec.axis == 0 ? 1 : 0, spec.axis == 2 ? 1 : 2}, {spec.axis, -1}};
         const int* check = axes[spec.kind == ProfileSpec::Kind::line ? 0 : 1];
@@ -644,9 +695,10 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
           const double v = spec.at[c], e = extent[check[c]];
           if (v < -1e-9 * e || v > e * (1 + 1e-9)) {
             std::ostringstream msg;
-            msg << file << ": " << p.child_path(spec.kind == ProfileSpec::Kind::line ? "line" : "plane")
-                << ".at: " << kAxes[check[c]] << " = " << v << " lies outside the specimen, whose " << kAxes[check[c]]
-                << " runs over [0, " << e << "]";
+            msg << file << ": "
+                << p.child_path(spec.kind == ProfileSpec::Kind::line ? "line" : "plane")
+                << ".at: " << kAxes[check[c]] << " = " << v << " lies outside the specimen, whose "
+                << kAxes[check[c]] << " runs over [0, " << e << "]";
             throw InputError(msg.str());
           }
         }
@@ -665,7 +717,8 @@ Scene load_scene(const std::filesystem::path& config_path) {
   std::ifstream in(config_path, std::ios::binary);
   if (!in) {
     throw InputError(config_path.string() + ": cannot open the config file (" +
-                     (std::filesystem::exists(config_path) ? "not readable" : "no such file") + ")");
+                     (std::filesystem::exists(config_path) ? "not readable" : "no such file") +
+                     ")");
   }
   std::ostringstream text;
   text << in.rdbuf();

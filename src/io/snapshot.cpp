@@ -15,15 +15,17 @@ namespace {
 bool wants(const std::vector<std::string>& fields, const char* name) {
   return std::find(fields.begin(), fields.end(), name) != fields.end();
 }
-constexpr const char* kFamilyArrays[failure::kNumDamageGroups] = {"damage_fibre", "damage_matrix", "damage_shear",
-                                                                  "damage_interface"};
+constexpr const char* kFamilyArrays[failure::kNumDamageGroups] = {
+    "damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
 }  // namespace
 
-std::vector<double> current_positions(const app::Model& model, std::span<const double> displacement) {
+std::vector<double> current_positions(const app::Model& model,
+                                      std::span<const double> displacement) {
   const auto& x = model.particles.position;
   if (displacement.size() != x.size())
-    throw std::invalid_argument("current_positions: displacement has " + std::to_string(displacement.size()) +
-                                " values, expected " + std::to_string(x.size()));
+    throw std::invalid_argument("current_positions: displacement has " +
+                                std::to_string(displacement.size()) + " values, expected " +
+                                std::to_string(x.size()));
   std::vector<double> p(x.size());
   const auto m = static_cast<std::ptrdiff_t>(x.size());
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
@@ -40,7 +42,8 @@ std::vector<double> damage(const app::Model& model) {
     const auto i = static_cast<std::size_t>(ii);
     const std::uint32_t begin = bonds.row_begin[i], end = bonds.row_begin[i + 1];
     std::uint32_t broken = 0;
-    for (std::uint32_t b = begin; b < end; ++b) broken += bonds.state[b] != bonds::kIntact ? 1u : 0u;
+    for (std::uint32_t b = begin; b < end; ++b)
+      broken += bonds.state[b] != bonds::kIntact ? 1u : 0u;
     if (end > begin) d[i] = static_cast<double>(broken) / static_cast<double>(end - begin);
   }
   return d;
@@ -62,7 +65,8 @@ std::vector<double> damage_by_family(const app::Model& model) {
     }
     for (int g = 0; g < failure::kNumDamageGroups; ++g)
       if (total[g] > 0)
-        d[static_cast<std::size_t>(g) * np + i] = static_cast<double>(broken[g]) / static_cast<double>(total[g]);
+        d[static_cast<std::size_t>(g) * np + i] =
+            static_cast<double>(broken[g]) / static_cast<double>(total[g]);
   }
   return d;
 }
@@ -83,8 +87,9 @@ std::vector<double> stress_vtk_order(const app::Model& model, std::span<const do
                                      const double* shell_sums) {
   const std::size_t np = model.particles.size();
   if (displacement.size() != 3 * np)
-    throw std::invalid_argument("stress_vtk_order: displacement has " + std::to_string(displacement.size()) +
-                                " values, expected " + std::to_string(3 * np));
+    throw std::invalid_argument("stress_vtk_order: displacement has " +
+                                std::to_string(displacement.size()) + " values, expected " +
+                                std::to_string(3 * np));
   const auto view = model.view();
   std::vector<double> own_sums;
   if (shell_sums == nullptr) {
@@ -94,7 +99,8 @@ std::vector<double> stress_vtk_order(const app::Model& model, std::span<const do
   }
   std::vector<double> s(6 * np);
   forces::virial_stress(view, displacement.data(), shell_sums, model.particle_volume(), s.data());
-  // forces::virial_stress gives Voigt order (xx, yy, zz, yz, xz, xy); VTK wants xx, yy, zz, xy, yz, xz.
+  // forces::virial_stress gives Voigt order (xx, yy, zz, yz, xz, xy); VTK wants xx, yy, zz, xy, yz,
+  // xz.
   const auto n = static_cast<std::ptrdiff_t>(np);
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
@@ -120,8 +126,8 @@ std::vector<std::string> snapshot_array_names(const std::vector<std::string>& fi
 }
 
 SnapshotStats write_snapshot(const std::filesystem::path& path, const app::Model& model,
-                             std::span<const double> displacement, double time, const OutputSpec& output,
-                             const double* shell_sums) {
+                             std::span<const double> displacement, double time,
+                             const OutputSpec& output, const double* shell_sums) {
   const auto start = std::chrono::steady_clock::now();
   const std::size_t np = model.particles.size();
   const auto& fields = output.fields;
@@ -132,7 +138,8 @@ SnapshotStats write_snapshot(const std::filesystem::path& path, const app::Model
   std::vector<double> dmg, family, stress;
   std::vector<std::int32_t> lines;
   if (wants(fields, "displacement"))
-    snap.point_data.push_back({"displacement", 3, VtkPointArray::Type::Float64, displacement.data()});
+    snap.point_data.push_back(
+        {"displacement", 3, VtkPointArray::Type::Float64, displacement.data()});
   if (wants(fields, "damage")) {
     dmg = damage(model);
     snap.point_data.push_back({"damage", 1, VtkPointArray::Type::Float64, dmg.data()});
@@ -140,8 +147,8 @@ SnapshotStats write_snapshot(const std::filesystem::path& path, const app::Model
   if (wants(fields, "damage_by_family")) {
     family = damage_by_family(model);
     for (int g = 0; g < failure::kNumDamageGroups; ++g)
-      snap.point_data.push_back(
-          {kFamilyArrays[g], 1, VtkPointArray::Type::Float64, family.data() + static_cast<std::size_t>(g) * np});
+      snap.point_data.push_back({kFamilyArrays[g], 1, VtkPointArray::Type::Float64,
+                                 family.data() + static_cast<std::size_t>(g) * np});
   }
   if (wants(fields, "ply"))
     snap.point_data.push_back({"ply", 1, VtkPointArray::Type::UInt8, model.particles.ply.data()});

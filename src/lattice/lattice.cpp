@@ -19,7 +19,8 @@ int whole_spacings(double extent, double spacing, const std::string& what) {
   }
   if (n < 1.0 - 1e-6) {
     std::ostringstream msg;
-    msg << what << " = " << extent << " is thinner than one particle layer (spacing 2R = " << spacing
+    msg << what << " = " << extent
+        << " is thinner than one particle layer (spacing 2R = " << spacing
         << "); use a smaller lattice.radius";
     throw InputError(msg.str());
   }
@@ -34,7 +35,8 @@ int whole_spacings(double extent, double spacing, const std::string& what) {
   return static_cast<int>(rounded);
 }
 
-Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies, std::vector<std::string>& warnings) {
+Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
+               std::vector<std::string>& warnings) {
   Grid grid;
   grid.radius = scene.radius;
   const double h = grid.spacing();
@@ -53,9 +55,10 @@ Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies, std::vecto
     plies.push_back({layer, n});
     layer += n;
     if (layer > 1000000000) {
-      throw InputError("laminate.plies: the laminate is " + std::to_string(layer) +
-                       " particle layers thick, far more than any lattice that fits in memory; use a "
-                       "larger lattice.radius");
+      throw InputError(
+          "laminate.plies: the laminate is " + std::to_string(layer) +
+          " particle layers thick, far more than any lattice that fits in memory; use a "
+          "larger lattice.radius");
     }
   }
   if (scene.plies.size() > 255) throw InputError("laminate.plies: at most 255 plies are supported");
@@ -63,8 +66,10 @@ Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies, std::vecto
   // nx·ny·nz must not wrap around in the std::size_t products the callers form.
   if (const double sites = static_cast<double>(grid.nx) * grid.ny * grid.nz; sites > 1e15) {
     std::ostringstream msg;
-    msg << "lattice.radius: the lattice would have " << sites << " sites (" << grid.nx << " x " << grid.ny << " x "
-        << grid.nz << "), far more than any lattice that fits in memory; use a larger radius or a smaller specimen";
+    msg << "lattice.radius: the lattice would have " << sites << " sites (" << grid.nx << " x "
+        << grid.ny << " x " << grid.nz
+        << "), far more than any lattice that fits in memory; use a larger radius or a smaller "
+           "specimen";
     throw InputError(msg.str());
   }
   return grid;
@@ -81,7 +86,8 @@ ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plie
                             const std::vector<io::CutoutSpec>& cutouts) {
   std::vector<std::uint8_t> ply_of_layer(static_cast<std::size_t>(grid.nz));
   for (std::size_t p = 0; p < plies.size(); ++p)
-    for (int k = 0; k < plies[p].num_layers; ++k) ply_of_layer[plies[p].first_layer + k] = static_cast<std::uint8_t>(p);
+    for (int k = 0; k < plies[p].num_layers; ++k)
+      ply_of_layer[plies[p].first_layer + k] = static_cast<std::uint8_t>(p);
 
   // Loop order: the shortest axis innermost, so neighbours along it are adjacent in memory and
   // neighbours along the others are at most one "column" or "sheet" away.
@@ -98,7 +104,8 @@ ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plie
   for (idx[order[0]] = 0; idx[order[0]] < n[order[0]]; ++idx[order[0]]) {
     for (idx[order[1]] = 0; idx[order[1]] < n[order[1]]; ++idx[order[1]]) {
       for (idx[order[2]] = 0; idx[order[2]] < n[order[2]]; ++idx[order[2]]) {
-        const double x = grid.coordinate(idx[0]), y = grid.coordinate(idx[1]), z = grid.coordinate(idx[2]);
+        const double x = grid.coordinate(idx[0]), y = grid.coordinate(idx[1]),
+                     z = grid.coordinate(idx[2]);
         bool removed = false;
         for (const auto& c : cutouts)
           if (c.kind == io::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;

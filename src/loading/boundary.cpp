@@ -36,19 +36,23 @@ void check_single_layer(const io::GroupSpec& spec, const std::vector<std::int32_
                         const lattice::ParticleStore& particles, const std::string& where) {
   if (spec.region.kind == io::RegionSpec::Kind::face) {
     if (spec.region.layers != 1)
-      throw InputError(where + ": a traction acts on a surface; give the face region \"layers\": 1 (it has " +
-                       std::to_string(spec.region.layers) + ")");
+      throw InputError(
+          where + ": a traction acts on a surface; give the face region \"layers\": 1 (it has " +
+          std::to_string(spec.region.layers) + ")");
     return;
   }
   for (int axis = 0; axis < 3; ++axis) {
     const auto k = particles.site[3 * static_cast<std::size_t>(members.front()) + axis];
-    if (std::all_of(members.begin(), members.end(),
-                    [&](std::int32_t p) { return particles.site[3 * static_cast<std::size_t>(p) + axis] == k; }))
+    if (std::all_of(members.begin(), members.end(), [&](std::int32_t p) {
+          return particles.site[3 * static_cast<std::size_t>(p) + axis] == k;
+        }))
       return;
   }
-  throw InputError(where + ": a traction acts on a surface, but the box selects particles in more than one lattice "
-                           "plane along each of x, y and z; make it one particle layer thick (or use \"force\", a "
-                           "total, with a \"distribution\")");
+  throw InputError(
+      where +
+      ": a traction acts on a surface, but the box selects particles in more than one lattice "
+      "plane along each of x, y and z; make it one particle layer thick (or use \"force\", a "
+      "total, with a \"distribution\")");
 }
 
 }  // namespace
@@ -64,11 +68,13 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
   static constexpr const char* axis[] = {"x", "y", "z"};
   for (std::size_t g = 0; g < specs.size(); ++g) {
     const auto& spec = specs[g];
-    Group group{spec.name, select_region(spec.region, grid, particles), spec.prescription, spec.value};
+    Group group{spec.name, select_region(spec.region, grid, particles), spec.prescription,
+                spec.value};
     if (group.members.empty()) {
-      throw InputError("boundary[" + std::to_string(g) + "].region (group \"" + spec.name +
-                       "\"): selects no particle; check the face/layers or the box corners against the "
-                       "specimen (particles sit at (i + 1/2)·2R)");
+      throw InputError(
+          "boundary[" + std::to_string(g) + "].region (group \"" + spec.name +
+          "\"): selects no particle; check the face/layers or the box corners against the "
+          "specimen (particles sit at (i + 1/2)·2R)");
     }
     const std::string where = "boundary[" + std::to_string(g) + "] (group \"" + spec.name + "\")";
     for (int a = 0; a < 3; ++a) {
@@ -76,13 +82,16 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
       const double per_particle = spec.value[a] / static_cast<double>(group.members.size());
       // Per-member forces of a force component that is not spread evenly.
       std::vector<double> share;
-      if (spec.prescription[a] == io::Prescription::force && (spec.traction[a] || !spec.distribution.is_uniform())) {
-        if (spec.traction[a]) check_single_layer(spec, group.members, particles, where + ".traction");
+      if (spec.prescription[a] == io::Prescription::force &&
+          (spec.traction[a] || !spec.distribution.is_uniform())) {
+        if (spec.traction[a])
+          check_single_layer(spec, group.members, particles, where + ".traction");
         share.resize(group.members.size());
         double sum = 0;
         for (std::size_t m = 0; m < share.size(); ++m) {
           const std::size_t p = static_cast<std::size_t>(group.members[m]);
-          share[m] = spec.distribution.evaluate(particles.position[3 * p], particles.position[3 * p + 1]);
+          share[m] =
+              spec.distribution.evaluate(particles.position[3 * p], particles.position[3 * p + 1]);
           sum += share[m];
         }
         if (spec.traction[a]) {
@@ -98,8 +107,10 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
             std::ostringstream msg;
             msg << where << ".distribution: the " << io::profile_name(spec.distribution.profile)
                 << " profile sums to " << sum << " over the group's " << group.members.size()
-                << " particles, so the total force cannot be distributed in proportion to it; check \"span\" and "
-                   "\"origin\" against the region (the profile is evaluated at each particle's reference (x, y))";
+                << " particles, so the total force cannot be distributed in proportion to it; "
+                   "check \"span\" and "
+                   "\"origin\" against the region (the profile is evaluated at each particle's "
+                   "reference (x, y))";
             throw InputError(msg.str());
           }
           for (auto& s : share) s *= spec.value[a] / sum;
@@ -111,9 +122,10 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
         const std::size_t dof = 3 * static_cast<std::size_t>(p) + a;
         if (owner[dof] >= 0) {
           std::ostringstream msg;
-          msg << "boundary[" << g << "] (group \"" << spec.name << "\"): component " << axis[a] << " of particle at ("
-              << particles.position[3 * p] << ", " << particles.position[3 * p + 1] << ", "
-              << particles.position[3 * p + 2] << ") is already prescribed by group \"" << specs[owner[dof]].name
+          msg << "boundary[" << g << "] (group \"" << spec.name << "\"): component " << axis[a]
+              << " of particle at (" << particles.position[3 * p] << ", "
+              << particles.position[3 * p + 1] << ", " << particles.position[3 * p + 2]
+              << ") is already prescribed by group \"" << specs[owner[dof]].name
               << "\"; two groups must not prescribe the same component of one particle";
           throw InputError(msg.str());
         }

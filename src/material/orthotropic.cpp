@@ -13,7 +13,9 @@ EngineeringConstants EngineeringConstants::isotropic(double E, double nu) {
 }
 
 bool EngineeringConstants::transversely_isotropic() const {
-  auto same = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
+  auto same = [](double a, double b) {
+    return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b));
+  };
   return same(E2, E3) && same(G12, G13) && same(nu12, nu13);
 }
 
@@ -41,7 +43,8 @@ std::string positive_definiteness_violation(const EngineeringConstants& c) {
       return why.str();
     }
   }
-  const double nu21 = c.nu12 * c.E2 / c.E1, nu31 = c.nu13 * c.E3 / c.E1, nu32 = c.nu23 * c.E3 / c.E2;
+  const double nu21 = c.nu12 * c.E2 / c.E1, nu31 = c.nu13 * c.E3 / c.E1,
+               nu32 = c.nu23 * c.E3 / c.E2;
   const std::pair<const char*, double> pairs[] = {{"1 - nu12*nu21", 1.0 - c.nu12 * nu21},
                                                   {"1 - nu13*nu31", 1.0 - c.nu13 * nu31},
                                                   {"1 - nu23*nu32", 1.0 - c.nu23 * nu32}};
@@ -51,7 +54,8 @@ std::string positive_definiteness_violation(const EngineeringConstants& c) {
       return why.str();
     }
   }
-  const double det = 1.0 - c.nu12 * nu21 - c.nu13 * nu31 - c.nu23 * nu32 - 2.0 * nu21 * nu32 * c.nu13;
+  const double det =
+      1.0 - c.nu12 * nu21 - c.nu13 * nu31 - c.nu23 * nu32 - 2.0 * nu21 * nu32 * c.nu13;
   if (!(det > 0.0)) {
     why << "1 - nu12*nu21 - nu13*nu31 - nu23*nu32 - 2*nu21*nu32*nu13 = " << det
         << " must be > 0 (the Poisson's ratios together make C indefinite)";
@@ -90,7 +94,8 @@ Stiffness rotate_about_z(const Stiffness& C, double angle_degrees) {
       for (int p = 0; p < 3; ++p)
         for (int q = 0; q < 3; ++q)
           for (int r = 0; r < 3; ++r)
-            for (int s = 0; s < 3; ++s) sum += Q(i, p) * Q(j, q) * Q(k, r) * Q(l, s) * Cm(p, q, r, s);
+            for (int s = 0; s < 3; ++s)
+              sum += Q(i, p) * Q(j, q) * Q(k, r) * Q(l, s) * Cm(p, q, r, s);
       G(I, J) = sum;
     }
   }

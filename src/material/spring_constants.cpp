@@ -25,14 +25,20 @@ SpringConstants spring_constants(const Stiffness& C, double radius, Closure clos
   s.k[3] = R4 * C(5, 5);
   s.k[4] = R4 * C(4, 4);
   s.k[5] = R4 * C(3, 3);
-  // Nonlocal: only a = C12-C66, b = C13-C55, c = C23-C44 are fixed by C; a closure supplies the rest.
+  // Nonlocal: only a = C12-C66, b = C13-C55, c = C23-C44 are fixed by C; a closure supplies the
+  // rest.
   const double a = C(0, 1) - C(5, 5), b = C(0, 2) - C(4, 4), c = C(1, 2) - C(3, 3);
   const double R2 = 2.0 * radius;
   if (closure == Closure::tensor) {
     const double alpha1 = R2 * (7 * a + 7 * b - 11 * c) / 27.0;
     const double alpha2 = R2 * (7 * a - 11 * b + 7 * c) / 27.0;
     const double alpha3 = R2 * (-11 * a + 7 * b + 7 * c) / 27.0;
-    s.T = {alpha1, alpha2, alpha3, 0.5 * (alpha1 + alpha2), 0.5 * (alpha1 + alpha3), 0.5 * (alpha2 + alpha3)};
+    s.T = {alpha1,
+           alpha2,
+           alpha3,
+           0.5 * (alpha1 + alpha2),
+           0.5 * (alpha1 + alpha3),
+           0.5 * (alpha2 + alpha3)};
   } else {
     const double t1 = R2 * (61 * a - 11 * b - 29 * c) / 189.0;
     const double t3 = R2 * (-11 * a - 29 * b + 61 * c) / 189.0;
@@ -54,7 +60,8 @@ std::string stability_violation(const SpringConstants& s, const EngineeringConst
         // k3 = k5 = 4R(C22 − C23 − G12) and C22 − C23 = E2/(1 + nu23) = 2·G23 for a transversely
         // isotropic ply whose G23 is consistent with E2 and nu23.
         const double g23_effective = 0.5 * c.E2 / (1.0 + c.nu23);
-        why << "; for a transversely isotropic ply this needs G23 > G12/2 with G23 = E2/(2(1+nu23)) = "
+        why << "; for a transversely isotropic ply this needs G23 > G12/2 with G23 = "
+               "E2/(2(1+nu23)) = "
             << g23_effective << " (given G23 = " << c.G23 << ") and G12/2 = " << 0.5 * c.G12;
       }
       return why.str();

@@ -19,7 +19,8 @@ namespace {
 constexpr double kMassSafety = 1.1;
 }  // namespace
 
-DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view, const loading::Boundary& boundary)
+DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view,
+                                     const loading::Boundary& boundary)
     : view_(view),
       boundary_(boundary),
       n_(view.num_particles),
@@ -65,8 +66,9 @@ void DynamicRelaxation::update_masses() {
       const int s = kDirections[d].shell;
       const auto j = static_cast<std::size_t>(v.neighbour[b]);
       const std::size_t pj = static_cast<std::size_t>(v.ply[j]) * kNumDirections;
-      double coupling = std::abs(0.25 * (c.k[pi + d] + c.k[pj + d]) + 0.25 * (c.T[pi + d] + c.T[pj + d])) *
-                        2.0 * unit_abs_sum[d];
+      double coupling =
+          std::abs(0.25 * (c.k[pi + d] + c.k[pj + d]) + 0.25 * (c.T[pi + d] + c.T[pj + d])) * 2.0 *
+          unit_abs_sum[d];
       if (c.nonlocal) {
         for (std::uint32_t m = v.row_begin[i]; m < v.row_begin[i + 1]; ++m) {
           const int dm = v.direction[m];
@@ -75,7 +77,8 @@ void DynamicRelaxation::update_masses() {
         }
         for (std::uint32_t m = v.row_begin[j]; m < v.row_begin[j + 1]; ++m) {
           const int dm = v.direction[m];
-          if (static_cast<std::size_t>(v.neighbour[m]) == i || v.state[m] != kIntact || kDirections[dm].shell != s)
+          if (static_cast<std::size_t>(v.neighbour[m]) == i || v.state[m] != kIntact ||
+              kDirections[dm].shell != s)
             continue;
           coupling += std::abs(0.125 * (c.T[pj + d] + c.T[pj + dm])) * 2.0 * unit_abs_sum[dm];
         }
@@ -85,7 +88,8 @@ void DynamicRelaxation::update_masses() {
     // One value for the three components: the bound must survive bonds rotating away from their
     // reference directions (fragments, large deformation), and a component with no stiffness in
     // the reference state must not get a zero mass.
-    const double bound = (!frozen_.empty() && frozen_[i]) ? 0.0 : std::max({row[0], row[1], row[2]});
+    const double bound =
+        (!frozen_.empty() && frozen_[i]) ? 0.0 : std::max({row[0], row[1], row[2]});
     const double mass = 0.25 * kMassSafety * bound;
     for (int a = 0; a < 3; ++a) {
       inverse_mass_[3 * i + a] = mass > 0 ? 1.0 / mass : 0.0;
@@ -103,7 +107,8 @@ void DynamicRelaxation::allocate_newton_work() {
 
 std::vector<double> DynamicRelaxation::masses() const {
   std::vector<double> m(inverse_mass_.size());
-  for (std::size_t k = 0; k < m.size(); ++k) m[k] = inverse_mass_[k] > 0 ? 1.0 / inverse_mass_[k] : 0.0;
+  for (std::size_t k = 0; k < m.size(); ++k)
+    m[k] = inverse_mass_[k] > 0 ? 1.0 / inverse_mass_[k] : 0.0;
   return m;
 }
 
@@ -120,7 +125,9 @@ void DynamicRelaxation::evaluate(const std::vector<double>& u, double load_facto
   const auto m = static_cast<std::ptrdiff_t>(3 * n_);
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
   for (std::ptrdiff_t k = 0; k < m; ++k) {
-    residual_[k] = (kind[k] == loading::kFree && inverse_mass_[k] > 0) ? force_[k] + load_factor * fext[k] : 0.0;
+    residual_[k] = (kind[k] == loading::kFree && inverse_mass_[k] > 0)
+                       ? force_[k] + load_factor * fext[k]
+                       : 0.0;
   }
 }
 
@@ -164,10 +171,20 @@ struct AdrBlock {
 };
 }  // namespace
 
-std::array<double, 5> DynamicRelaxation::evaluate_adr(const std::vector<double>& u, double load_factor, bool first) {
-  AdrBlock block{boundary_.dof_kind.data(), boundary_.applied_force.data(), inverse_mass_.data(), velocity_.data(),
-                 u.data(), force_.data(), residual_.data(), block_sums_.data(), load_factor, first};
-  forces::internal_forces(view_, u.data(), shell_sums_.data(), force_.data(), forces::BlockEpilogue{&AdrBlock::run, &block});
+std::array<double, 5> DynamicRelaxation::evaluate_adr(const std::vector<double>& u,
+                                                      double load_factor, bool first) {
+  AdrBlock block{boundary_.dof_kind.data(),
+                 boundary_.applied_force.data(),
+                 inverse_mass_.data(),
+                 velocity_.data(),
+                 u.data(),
+                 force_.data(),
+                 residual_.data(),
+                 block_sums_.data(),
+                 load_factor,
+                 first};
+  forces::internal_forces(view_, u.data(), shell_sums_.data(), force_.data(),
+                          forces::BlockEpilogue{&AdrBlock::run, &block});
   ++force_evaluations_;
   std::array<double, 5> total{};
   for (const auto& p : block_sums_)
@@ -184,7 +201,8 @@ void DynamicRelaxation::set_prescribed(std::vector<double>& u, double load_facto
     if (kind[k] == loading::kPrescribed) u[k] = load_factor * target[k];
 }
 
-RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_factor, const RelaxationSettings& settings,
+RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_factor,
+                                         const RelaxationSettings& settings,
                                          const ProgressCallback& progress) {
   set_prescribed(u, load_factor);
   reference_floor_ = settings.reference_floor;
@@ -217,10 +235,12 @@ std::pair<double, double> DynamicRelaxation::residual_norms(double load_factor) 
       }
     }
   });
-  return {std::sqrt(totals[0]), std::max({std::sqrt(totals[1]), std::sqrt(totals[2]), force_scale_, reference_floor_})};
+  return {std::sqrt(totals[0]),
+          std::max({std::sqrt(totals[1]), std::sqrt(totals[2]), force_scale_, reference_floor_})};
 }
 
-bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_factor, const RelaxationSettings& settings,
+bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_factor,
+                                         const RelaxationSettings& settings,
                                          const ProgressCallback& progress, RelaxationStats& stats) {
   const auto& kind = boundary_.dof_kind;
   const auto m = static_cast<std::ptrdiff_t>(3 * n_);
@@ -238,7 +258,8 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
     stats.residual = residual;
     stats.reference = reference;
     stats.newton_steps = newton;
-    if (!std::isfinite(residual) || !std::isfinite(reference))  // reference: reactions (prescribed DOFs) too
+    if (!std::isfinite(residual) ||
+        !std::isfinite(reference))  // reference: reactions (prescribed DOFs) too
       throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
     if (residual <= settings.tolerance * reference) {
       stats.converged = true;
@@ -254,7 +275,8 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
       stats.newton_stalled = true;
       return false;
     }
-    // PCG for K·x = r with the Gerschgorin masses as the (Jacobi-like) preconditioner; r is kept in residual_.
+    // PCG for K·x = r with the Gerschgorin masses as the (Jacobi-like) preconditioner; r is kept in
+    // residual_.
     const double target = 0.5 * settings.tolerance * reference;
     auto init = dots_([&](std::size_t i, std::array<double, 3>& acc) {
       for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
@@ -269,7 +291,8 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
     });
     double rz = init[0];
     for (;;) {
-      forces::apply_tangent(view_, u.data(), shell_sums_.data(), p.data(), direction_sums_.data(), q.data());
+      forces::apply_tangent(view_, u.data(), shell_sums_.data(), p.data(), direction_sums_.data(),
+                            q.data());
       ++stats.iterations;
       const double pq = dots_([&](std::size_t i, std::array<double, 3>& acc) {
         for (std::size_t k = 3 * i; k < 3 * i + 3; ++k)
@@ -291,7 +314,8 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
         }
       });
       const double linear_residual = std::sqrt(upd[1]);
-      if (progress && settings.progress_every > 0 && stats.iterations % settings.progress_every == 0)
+      if (progress && settings.progress_every > 0 &&
+          stats.iterations % settings.progress_every == 0)
         progress(stats.iterations, linear_residual / reference);
       if (linear_residual <= target || stats.iterations >= settings.max_iterations) break;
       if (settings.stop && settings.stop->load(std::memory_order_relaxed) != 0) {
@@ -310,7 +334,8 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
 }
 
 RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load_factor,
-                                             const RelaxationSettings& settings, const ProgressCallback& progress,
+                                             const RelaxationSettings& settings,
+                                             const ProgressCallback& progress,
                                              std::int64_t iterations_so_far) {
   const auto& kind = boundary_.dof_kind;
   const auto m = static_cast<std::ptrdiff_t>(3 * n_);
@@ -323,7 +348,8 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
     const bool first = iter == iterations_so_far;
     const auto totals = evaluate_adr(u, load_factor, first);
     const double residual = std::sqrt(totals[0]);
-    const double reference = std::max({std::sqrt(totals[1]), std::sqrt(totals[2]), force_scale_, settings.reference_floor});
+    const double reference = std::max(
+        {std::sqrt(totals[1]), std::sqrt(totals[2]), force_scale_, settings.reference_floor});
     stats.iterations = iter;
     stats.residual = residual;
     stats.reference = reference;
@@ -331,15 +357,15 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
     // prescribed particles): then the reactions, i.e. the reference, are what is not finite.
     if (!std::isfinite(residual) || !std::isfinite(reference)) {
       std::ostringstream msg;
-      msg << "relaxation diverged: the residual became " << residual << " (reactions " << std::sqrt(totals[1])
-          << ") after " << iter << " iterations (non-finite forces)";
+      msg << "relaxation diverged: the residual became " << residual << " (reactions "
+          << std::sqrt(totals[1]) << ") after " << iter << " iterations (non-finite forces)";
       throw RunError(msg.str());
     }
     if (initial_residual < 0) initial_residual = std::max(residual, reference);
     if (residual > 1e10 * initial_residual) {
       std::ostringstream msg;
-      msg << "relaxation diverged: the residual grew from " << initial_residual << " to " << residual << " in "
-          << iter << " iterations";
+      msg << "relaxation diverged: the residual grew from " << initial_residual << " to "
+          << residual << " in " << iter << " iterations";
       throw RunError(msg.str());
     }
     if (residual <= settings.tolerance * reference) {
@@ -355,7 +381,8 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
       progress(iter, residual / reference);
 
     double damping = 0.0;
-    if (!first && totals[4] > 0 && totals[3] > 0) damping = std::min(2.0 * std::sqrt(totals[3] / totals[4]), 1.99);
+    if (!first && totals[4] > 0 && totals[3] > 0)
+      damping = std::min(2.0 * std::sqrt(totals[3] / totals[4]), 1.99);
     const double a = first ? 0.0 : (2.0 - damping) / (2.0 + damping);
     const double b = first ? 0.5 : 2.0 / (2.0 + damping);
     double* __restrict v = velocity_.data();

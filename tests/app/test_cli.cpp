@@ -17,7 +17,8 @@ struct Run {
 };
 
 fs::path scratch(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / ("lpm_cli_" + name + "_" + std::to_string(::getpid()));
+  const auto dir =
+      fs::temp_directory_path() / ("lpm_cli_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -32,7 +33,8 @@ std::string slurp(const fs::path& p) {
 
 Run run(const std::string& args, const fs::path& dir) {
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(LPM_BINARY) + " " + args + " > " + out.string() + " 2> " + err.string();
+  const std::string cmd =
+      std::string(LPM_BINARY) + " " + args + " > " + out.string() + " 2> " + err.string();
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
 }
@@ -55,14 +57,15 @@ const char* kCoupon = R"({
 
 }  // namespace
 
-TEST_CASE("a small coupon runs: exit 0, history and summary per SPEC, identical for 1 and 2 threads") {
+TEST_CASE(
+    "a small coupon runs: exit 0, history and summary per SPEC, identical for 1 and 2 threads") {
   const auto dir = scratch("coupon");
   std::ofstream(dir / "coupon.json") << kCoupon;
   std::string history[2];
   for (int threads = 1; threads <= 2; ++threads) {
     const auto out = dir / ("out" + std::to_string(threads));
-    const auto r = run("--config " + (dir / "coupon.json").string() + " --threads " + std::to_string(threads) +
-                           " --output " + out.string(),
+    const auto r = run("--config " + (dir / "coupon.json").string() + " --threads " +
+                           std::to_string(threads) + " --output " + out.string(),
                        dir);
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
@@ -74,12 +77,14 @@ TEST_CASE("a small coupon runs: exit 0, history and summary per SPEC, identical 
     CHECK(summary["loaded_group"] == "right");
     CHECK(summary["peak_displacement"].get<double>() == doctest::Approx(0.004));
     CHECK(summary["initial_stiffness"].get<double>() > 0);
-    for (const char* key : {"particles", "bonds", "version", "wall_seconds", "total_iterations", "broken_bonds", "peak_load"})
+    for (const char* key : {"particles", "bonds", "version", "wall_seconds", "total_iterations",
+                            "broken_bonds", "peak_load"})
       CHECK(summary.contains(key));
   }
   const auto header = history[0].substr(0, history[0].find('\n'));
-  for (const char* col : {"increment", "load_factor", "left_fx", "right_ux", "middle_uz", "middle_fx", "strain_energy",
-                          "broken_bonds", "iterations", "residual", "wall_seconds"})
+  for (const char* col :
+       {"increment", "load_factor", "left_fx", "right_ux", "middle_uz", "middle_fx",
+        "strain_energy", "broken_bonds", "iterations", "residual", "wall_seconds"})
     CHECK(header.find(col) != std::string::npos);
   // Rows: 4 increments; everything but wall time identical across thread counts.
   auto strip_wall = [](const std::string& csv) {
@@ -91,7 +96,8 @@ TEST_CASE("a small coupon runs: exit 0, history and summary per SPEC, identical 
   CHECK(std::count(history[0].begin(), history[0].end(), '\n') == 5);
   CHECK(strip_wall(history[0]) == strip_wall(history[1]));
   // Reaction balance: left and right forces are equal and opposite; the monitor slice in the middle
-  // carries the whole load (force from the rest of the body on it nets to ~0 in x since it is pulled both ways).
+  // carries the whole load (force from the rest of the body on it nets to ~0 in x since it is
+  // pulled both ways).
   std::stringstream rows(history[0]);
   std::string line;
   std::getline(rows, line);
@@ -111,9 +117,12 @@ TEST_CASE("a small coupon runs: exit 0, history and summary per SPEC, identical 
 TEST_CASE("--validate prints the model summary and runs nothing, --version and --help exit 0") {
   const auto dir = scratch("validate");
   std::ofstream(dir / "coupon.json") << kCoupon;
-  const auto r = run("--config " + (dir / "coupon.json").string() + " --validate --output " + (dir / "never").string(), dir);
+  const auto r = run("--config " + (dir / "coupon.json").string() + " --validate --output " +
+                         (dir / "never").string(),
+                     dir);
   CHECK(r.exit_code == 0);
-  for (const char* s : {"particles", "bonds", "memory", "k1 =", "T15 =", "stability margin", "left:", "ok: the scene is valid"})
+  for (const char* s : {"particles", "bonds", "memory", "k1 =", "T15 =", "stability margin",
+                        "left:", "ok: the scene is valid"})
     CHECK(r.out.find(s) != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "never"));
   CHECK(run("--version", dir).exit_code == 0);
@@ -146,7 +155,8 @@ TEST_CASE("relaxation that cannot converge in max_iterations exits 1 with a mess
   std::string scene = kCoupon;
   scene.replace(scene.find("\"output\""), 8, "\"solver\": {\"max_iterations\": 10}, \"output\"");
   std::ofstream(dir / "maxit.json") << scene;
-  const auto r = run("--config " + (dir / "maxit.json").string() + " --output " + (dir / "o").string(), dir);
+  const auto r =
+      run("--config " + (dir / "maxit.json").string() + " --output " + (dir / "o").string(), dir);
   CHECK(r.exit_code == 1);
   CHECK(r.err.find("did not converge in 10 iterations") != std::string::npos);
   fs::remove_all(dir);

@@ -30,7 +30,8 @@ using namespace std::chrono_literals;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / ("lpm_restart_" + name + "_" + std::to_string(::getpid()));
+  const auto dir =
+      fs::temp_directory_path() / ("lpm_restart_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -48,18 +49,22 @@ struct Run {
   std::string out, err;
 };
 
-std::string quote(const std::string& s) { return "'" + s + "'"; }
+std::string quote(const std::string& s) {
+  return "'" + s + "'";
+}
 
 Run run(const std::string& args, const fs::path& dir) {
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(LPM_BINARY) + " " + args + " > " + out.string() + " 2> " + err.string();
+  const std::string cmd =
+      std::string(LPM_BINARY) + " " + args + " > " + out.string() + " 2> " + err.string();
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
 }
 
 /// Start lpm-dr in the background (stdout/stderr to files in `log_dir`).
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log_dir) {
-  const auto out = (log_dir / "spawn_stdout.txt").string(), err = (log_dir / "spawn_stderr.txt").string();
+  const auto out = (log_dir / "spawn_stdout.txt").string(),
+             err = (log_dir / "spawn_stderr.txt").string();
   std::vector<std::string> argv_s{LPM_BINARY};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   const pid_t pid = ::fork();
@@ -87,7 +92,8 @@ int wait_for(pid_t pid) {
 }
 
 /// Poll until `ready()` or the child has exited (then returns false and stores its exit code).
-bool wait_until(pid_t pid, const std::function<bool()>& ready, int& exit_code, std::chrono::seconds limit = 120s) {
+bool wait_until(pid_t pid, const std::function<bool()>& ready, int& exit_code,
+                std::chrono::seconds limit = 120s) {
   const auto start = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - start < limit) {
     if (ready()) return true;
@@ -142,7 +148,8 @@ long max_broken(const fs::path& history) {
   const auto col = std::find(header.begin(), header.end(), "broken_bonds") - header.begin();
   long best = 0;
   for (std::size_t r = 1; r < rows.size(); ++r)
-    if (static_cast<std::size_t>(col) < rows[r].size()) best = std::max(best, std::stol(rows[r][col]));
+    if (static_cast<std::size_t>(col) < rows[r].size())
+      best = std::max(best, std::stol(rows[r][col]));
   return best;
 }
 
@@ -201,10 +208,13 @@ std::string unloaded_block(int increments, const std::string& e1 = "1000") {
 })";
 }
 
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
 
 /// The two runs' outputs agree bit for bit (wall time and thread count aside).
-void check_identical(const fs::path& ref, const fs::path& resumed, std::initializer_list<const char*> also_ignore = {}) {
+void check_identical(const fs::path& ref, const fs::path& resumed,
+                     std::initializer_list<const char*> also_ignore = {}) {
   CHECK(strip_wall(slurp(ref / "history.csv")) == strip_wall(slurp(resumed / "history.csv")));
   auto a = summary_without(ref / "summary.json", {"wall_seconds", "threads"});
   auto b = summary_without(resumed / "summary.json", {"wall_seconds", "threads"});
@@ -244,7 +254,9 @@ void sigterm_and_resume(int threads) {
   write(config, notched_coupon());
   const std::string t = std::to_string(threads);
   const auto ref = dir / "ref", cut = dir / "cut";
-  const auto r = run("--quiet --threads " + t + " --config " + quote(config) + " --output " + quote(ref.string()), dir);
+  const auto r = run(
+      "--quiet --threads " + t + " --config " + quote(config) + " --output " + quote(ref.string()),
+      dir);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const long final_broken = max_broken(ref / "history.csv");
@@ -260,7 +272,8 @@ void sigterm_and_resume(int threads) {
   int code = -1;
   for (const auto& trigger : triggers) {
     fs::remove_all(cut);
-    const pid_t pid = spawn({"--quiet", "--threads", t, "--config", config.string(), "--output", cut.string()}, dir);
+    const pid_t pid = spawn(
+        {"--quiet", "--threads", t, "--config", config.string(), "--output", cut.string()}, dir);
     if (wait_until(pid, trigger, code)) {
       ::kill(pid, SIGTERM);
       code = wait_for(pid);
@@ -273,14 +286,17 @@ void sigterm_and_resume(int threads) {
   const auto at_stop = lpm::io::read_checkpoint(cut / "checkpoint.h5");
   const auto summary_at_stop = nlohmann::json::parse(slurp(cut / "summary.json"));
   CHECK(summary_at_stop["completed"] == false);
-  const long broken_at_stop = at_stop.state.history.empty() ? 0 : at_stop.state.history.back().broken_bonds;
-  MESSAGE("threads " << threads << ": stopped at increment " << at_stop.state.increment << ", load factor "
-                     << at_stop.state.lambda << ", " << at_stop.state.history.size() << " rows, " << broken_at_stop
-                     << " of " << final_broken << " bonds broken");
+  const long broken_at_stop =
+      at_stop.state.history.empty() ? 0 : at_stop.state.history.back().broken_bonds;
+  MESSAGE("threads " << threads << ": stopped at increment " << at_stop.state.increment
+                     << ", load factor " << at_stop.state.lambda << ", "
+                     << at_stop.state.history.size() << " rows, " << broken_at_stop << " of "
+                     << final_broken << " bonds broken");
 
-  const auto resumed = run("--threads " + t + " --config " + quote(config) + " --output " + quote(cut.string()) +
-                               " --restart " + quote((cut / "checkpoint.h5").string()),
-                           dir);
+  const auto resumed =
+      run("--threads " + t + " --config " + quote(config) + " --output " + quote(cut.string()) +
+              " --restart " + quote((cut / "checkpoint.h5").string()),
+          dir);
   INFO(resumed.err);
   REQUIRE(resumed.exit_code == 0);
   CHECK(resumed.err.find("resuming from") != std::string::npos);
@@ -292,7 +308,8 @@ void sigterm_and_resume(int threads) {
 
 // Expected point data of a snapshot, from a checkpoint of the same state (positions, displacement,
 // ply and damage computed here; stress and the damage groups by the engine's functions).
-nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoint& c, double time) {
+nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoint& c,
+                                 double time) {
   std::copy(c.bond_state.begin(), c.bond_state.end(), model.bonds.state.begin());
   const auto& u = c.state.displacement;
   const std::size_t n = model.particles.size();
@@ -320,14 +337,17 @@ nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoi
   pd["displacement"] = {{"type", "Float64"}, {"components", 3}, {"values", u}};
   pd["damage"] = {{"type", "Float64"}, {"components", 1}, {"values", damage}};
   pd["ply"] = {{"type", "UInt8"}, {"components", 1}, {"values", model.particles.ply}};
-  pd["stress"] = {{"type", "Float64"}, {"components", 6}, {"values", lpm::io::stress_vtk_order(model, u, nullptr)}};
+  pd["stress"] = {{"type", "Float64"},
+                  {"components", 6},
+                  {"values", lpm::io::stress_vtk_order(model, u, nullptr)}};
   const auto fam = lpm::io::damage_by_family(model);
   const char* names[4] = {"damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
   for (std::size_t g = 0; g < 4; ++g)
-    pd[names[g]] = {{"type", "Float64"},
-                    {"components", 1},
-                    {"values", std::vector<double>(fam.begin() + static_cast<std::ptrdiff_t>(g * n),
-                                                   fam.begin() + static_cast<std::ptrdiff_t>((g + 1) * n))}};
+    pd[names[g]] = {
+        {"type", "Float64"},
+        {"components", 1},
+        {"values", std::vector<double>(fam.begin() + static_cast<std::ptrdiff_t>(g * n),
+                                       fam.begin() + static_cast<std::ptrdiff_t>((g + 1) * n))}};
   return e;
 }
 
@@ -335,35 +355,46 @@ int read_vtu(const fs::path& file, const nlohmann::json& expected) {
   const auto expected_path = fs::path(file).concat(".expected.json");
   write(expected_path, expected.dump());
   const auto script = fs::path(LPM_SOURCE_DIR) / "tests" / "io" / "read_vtu.py";
-  const std::string cmd =
-      "/usr/bin/python3 " + quote(script.string()) + " --reader vtk " + quote(file.string()) + " " + quote(expected_path.string());
+  const std::string cmd = "/usr/bin/python3 " + quote(script.string()) + " --reader vtk " +
+                          quote(file.string()) + " " + quote(expected_path.string());
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-bool have_vtk() { return std::system("/usr/bin/python3 -c 'import vtk' >/dev/null 2>&1") == 0; }
+bool have_vtk() {
+  return std::system("/usr/bin/python3 -c 'import vtk' >/dev/null 2>&1") == 0;
+}
 
 }  // namespace
 
-TEST_CASE("restart: SIGTERM mid-run, exit 143 with a checkpoint, --restart ends bitwise identical (1 thread)") {
+TEST_CASE(
+    "restart: SIGTERM mid-run, exit 143 with a checkpoint, --restart ends bitwise identical (1 "
+    "thread)") {
   sigterm_and_resume(1);
 }
 
-TEST_CASE("restart: SIGTERM mid-run, exit 143 with a checkpoint, --restart ends bitwise identical (2 threads)") {
+TEST_CASE(
+    "restart: SIGTERM mid-run, exit 143 with a checkpoint, --restart ends bitwise identical (2 "
+    "threads)") {
   sigterm_and_resume(2);
 }
 
-TEST_CASE("restart: from the checkpoint kept after increment 4, with output and iteration-limit edits, VTK read back") {
+TEST_CASE(
+    "restart: from the checkpoint kept after increment 4, with output and iteration-limit edits, "
+    "VTK read back") {
   const auto dir = scratch("kept");
   const auto config = dir / "coupon.json";
   write(config, notched_coupon());
   const auto ref = dir / "ref", again = dir / "again";
-  const auto r = run("--quiet --keep-checkpoints --threads 1 --config " + quote(config) + " --output " + quote(ref.string()), dir);
+  const auto r = run("--quiet --keep-checkpoints --threads 1 --config " + quote(config) +
+                         " --output " + quote(ref.string()),
+                     dir);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(r.out.find("checkpoints: 5 written") != std::string::npos);
   CHECK(r.out.find("vtk: 5 snapshot(s)") != std::string::npos);
-  for (int k = 1; k <= 5; ++k) CHECK(fs::exists(ref / ("checkpoint_00000" + std::to_string(k) + ".h5")));
+  for (int k = 1; k <= 5; ++k)
+    CHECK(fs::exists(ref / ("checkpoint_00000" + std::to_string(k) + ".h5")));
   const auto kept = lpm::io::read_checkpoint(ref / "checkpoint_000004.h5");
   REQUIRE(kept.state.increment == 5);
   const long broken_at_4 = kept.state.history.back().broken_bonds;
@@ -376,14 +407,17 @@ TEST_CASE("restart: from the checkpoint kept after increment 4, with output and 
   // changes what may change: solver.max_iterations and output.directory.
   fs::create_directories(again / "vtk");
   for (int k = 1; k <= 4; ++k)
-    fs::copy_file(ref / "vtk" / lpm::io::snapshot_file_name(k), again / "vtk" / lpm::io::snapshot_file_name(k));
+    fs::copy_file(ref / "vtk" / lpm::io::snapshot_file_name(k),
+                  again / "vtk" / lpm::io::snapshot_file_name(k));
   auto text = notched_coupon(R"( "solver": {"max_iterations": 300000},)");
-  text.replace(text.find("\"output\": {"), 11, "\"output\": {\"directory\": \"" + again.string() + "\", ");
+  text.replace(text.find("\"output\": {"), 11,
+               "\"output\": {\"directory\": \"" + again.string() + "\", ");
   const auto edited = dir / "edited" / "coupon.json";
   fs::create_directories(edited.parent_path());
   write(edited, text);
-  const auto resumed =
-      run("--quiet --threads 2 --config " + quote(edited) + " --restart " + quote((ref / "checkpoint_000004.h5").string()), dir);
+  const auto resumed = run("--quiet --threads 2 --config " + quote(edited) + " --restart " +
+                               quote((ref / "checkpoint_000004.h5").string()),
+                           dir);
   INFO(resumed.err);
   REQUIRE(resumed.exit_code == 0);
   check_identical(ref, again, {"config"});
@@ -395,9 +429,11 @@ TEST_CASE("restart: from the checkpoint kept after increment 4, with output and 
   } else {
     auto model = lpm::app::build_model(lpm::io::load_scene(config));
     for (int k : {1, 4, 5}) {
-      const auto c = lpm::io::read_checkpoint(ref / ("checkpoint_00000" + std::to_string(k) + ".h5"));
+      const auto c =
+          lpm::io::read_checkpoint(ref / ("checkpoint_00000" + std::to_string(k) + ".h5"));
       INFO("snapshot " << k);
-      CHECK(read_vtu(again / "vtk" / lpm::io::snapshot_file_name(k), expected_snapshot(model, c, k)) == 0);
+      CHECK(read_vtu(again / "vtk" / lpm::io::snapshot_file_name(k),
+                     expected_snapshot(model, c, k)) == 0);
     }
     nlohmann::json series;
     for (int k = 1; k <= 5; ++k) series["entries"].push_back({k, lpm::io::snapshot_file_name(k)});
@@ -418,17 +454,21 @@ TEST_CASE("restart: from the checkpoint kept after increment 4, with output and 
       if (inc >= 4) late = std::max(late, it);
     }
     if (late <= early + 1) {
-      MESSAGE("no relaxation of increments 4-5 needs more iterations than those of 2-3: RunError case skipped");
+      MESSAGE(
+          "no relaxation of increments 4-5 needs more iterations than those of 2-3: RunError case "
+          "skipped");
     } else {
-      auto limited = notched_coupon(R"( "solver": {"max_iterations": )" + std::to_string(early + 1) + "},");
+      auto limited =
+          notched_coupon(R"( "solver": {"max_iterations": )" + std::to_string(early + 1) + "},");
       limited.replace(limited.find("\"checkpoint_every\": 1"), 21, "\"checkpoint_every\": 0");
       const auto failing = dir / "failing";
       const auto limited_config = failing / "coupon.json";
       fs::create_directories(failing);
       write(limited_config, limited);
-      const auto f = run("--quiet --config " + quote(limited_config) + " --output " + quote(failing.string()) +
-                             " --restart " + quote((ref / "checkpoint_000001.h5").string()),
-                         dir);
+      const auto f =
+          run("--quiet --config " + quote(limited_config) + " --output " + quote(failing.string()) +
+                  " --restart " + quote((ref / "checkpoint_000001.h5").string()),
+              dir);
       INFO(f.err);
       CHECK(f.exit_code == 1);
       CHECK(f.err.find("did not converge") != std::string::npos);
@@ -439,9 +479,10 @@ TEST_CASE("restart: from the checkpoint kept after increment 4, with output and 
       CHECK(c.state.displacement == at_3.state.displacement);
       CHECK(c.bond_state == at_3.bond_state);
       CHECK(c.state.history.size() == at_3.state.history.size());
-      const auto fixed = run("--quiet --config " + quote(config) + " --output " + quote(failing.string()) +
-                                 " --restart " + quote((failing / "checkpoint.h5").string()),
-                             dir);
+      const auto fixed =
+          run("--quiet --config " + quote(config) + " --output " + quote(failing.string()) +
+                  " --restart " + quote((failing / "checkpoint.h5").string()),
+              dir);
       INFO(fixed.err);
       CHECK(fixed.exit_code == 0);
       CHECK(strip_wall(slurp(ref / "history.csv")) == strip_wall(slurp(failing / "history.csv")));
@@ -450,15 +491,18 @@ TEST_CASE("restart: from the checkpoint kept after increment 4, with output and 
 
   // A checkpoint after the last increment resumes to the same end (nothing left to do).
   const auto done = dir / "done";
-  const auto finished = run("--quiet --config " + quote(config) + " --output " + quote(done.string()) + " --restart " +
-                                quote((ref / "checkpoint.h5").string()),
-                            dir);
+  const auto finished =
+      run("--quiet --config " + quote(config) + " --output " + quote(done.string()) +
+              " --restart " + quote((ref / "checkpoint.h5").string()),
+          dir);
   REQUIRE(finished.exit_code == 0);
   CHECK(strip_wall(slurp(ref / "history.csv")) == strip_wall(slurp(done / "history.csv")));
   fs::remove_all(dir);
 }
 
-TEST_CASE("restart: above the parallel threshold (8 736 particles), 1 thread uninterrupted = 2 threads resumed") {
+TEST_CASE(
+    "restart: above the parallel threshold (8 736 particles), 1 thread uninterrupted = 2 threads "
+    "resumed") {
   const auto dir = scratch("parallel");
   const auto config = dir / "block.json";
   write(config, R"({
@@ -474,15 +518,19 @@ TEST_CASE("restart: above the parallel threshold (8 736 particles), 1 thread uni
   "output": {"vtk_every": 1, "checkpoint_every": 1}
 })");
   const auto ref = dir / "ref", again = dir / "again";
-  const auto r = run("--quiet --keep-checkpoints --threads 1 --config " + quote(config) + " --output " + quote(ref.string()), dir);
+  const auto r = run("--quiet --keep-checkpoints --threads 1 --config " + quote(config) +
+                         " --output " + quote(ref.string()),
+                     dir);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(nlohmann::json::parse(slurp(ref / "summary.json"))["particles"] == 8736);
   fs::create_directories(again / "vtk");
-  fs::copy_file(ref / "vtk" / lpm::io::snapshot_file_name(1), again / "vtk" / lpm::io::snapshot_file_name(1));
-  const auto resumed = run("--quiet --threads 2 --config " + quote(config) + " --output " + quote(again.string()) +
-                               " --restart " + quote((ref / "checkpoint_000001.h5").string()),
-                           dir);
+  fs::copy_file(ref / "vtk" / lpm::io::snapshot_file_name(1),
+                again / "vtk" / lpm::io::snapshot_file_name(1));
+  const auto resumed =
+      run("--quiet --threads 2 --config " + quote(config) + " --output " + quote(again.string()) +
+              " --restart " + quote((ref / "checkpoint_000001.h5").string()),
+          dir);
   INFO(resumed.err);
   REQUIRE(resumed.exit_code == 0);
   check_identical(ref, again);
@@ -490,7 +538,9 @@ TEST_CASE("restart: above the parallel threshold (8 736 particles), 1 thread uni
   fs::remove_all(dir);
 }
 
-TEST_CASE("restart: SIGKILL at random times, also while a checkpoint is being written, leaves a loadable checkpoint") {
+TEST_CASE(
+    "restart: SIGKILL at random times, also while a checkpoint is being written, leaves a loadable "
+    "checkpoint") {
   const auto dir = scratch("sigkill");
   const auto config = dir / "block.json";
   write(config, unloaded_block(60));
@@ -500,16 +550,22 @@ TEST_CASE("restart: SIGKILL at random times, also while a checkpoint is being wr
   int kills = 0, mid_write = 0;
   std::string restart;  // empty for the first run
   for (int round = 0; round < 6 && (kills < 2 || mid_write == 0); ++round) {
-    std::vector<std::string> args{"--quiet", "--threads", "2", "--config", config.string(), "--output", out.string()};
+    std::vector<std::string> args{"--quiet",       "--threads", "2",         "--config",
+                                  config.string(), "--output",  out.string()};
     if (!restart.empty()) args.insert(args.end(), {"--restart", restart});
-    const auto before = fs::exists(out / "checkpoint.h5") ? fs::last_write_time(out / "checkpoint.h5")
-                                                           : fs::file_time_type::min();
+    const auto before = fs::exists(out / "checkpoint.h5")
+                            ? fs::last_write_time(out / "checkpoint.h5")
+                            : fs::file_time_type::min();
     const pid_t pid = spawn(args, dir);
     int code = -1;
     // After this process's first checkpoint, at a random moment.
-    const bool alive = wait_until(pid, [&] {
-      return fs::exists(out / "checkpoint.h5") && fs::last_write_time(out / "checkpoint.h5") != before;
-    }, code);
+    const bool alive = wait_until(
+        pid,
+        [&] {
+          return fs::exists(out / "checkpoint.h5") &&
+                 fs::last_write_time(out / "checkpoint.h5") != before;
+        },
+        code);
     if (!alive) break;  // finished (or failed) first
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
     ::kill(pid, SIGKILL);
@@ -518,10 +574,13 @@ TEST_CASE("restart: SIGKILL at random times, also while a checkpoint is being wr
     REQUIRE(code == 128 + SIGKILL);
     ++kills;
     bool in_write = false;  // the killed writer's temporary is still there
-    for (const auto& p : temporaries_in(out)) in_write = in_write || p.filename().string().rfind("checkpoint.h5.tmp.", 0) == 0;
+    for (const auto& p : temporaries_in(out))
+      in_write = in_write || p.filename().string().rfind("checkpoint.h5.tmp.", 0) == 0;
     mid_write += in_write;
     // The checkpoint on disk is complete and belongs to the scene.
-    const auto v = run("--validate --config " + quote(config) + " --restart " + quote((out / "checkpoint.h5").string()), dir);
+    const auto v = run("--validate --config " + quote(config) + " --restart " +
+                           quote((out / "checkpoint.h5").string()),
+                       dir);
     INFO(v.out << v.err);
     CHECK(v.exit_code == 0);
     CHECK(v.out.find("ok: checkpoint") != std::string::npos);
@@ -547,9 +606,11 @@ TEST_CASE("restart: SIGINT exits 130 with a checkpoint") {
   const auto config = dir / "block.json";
   write(config, unloaded_block(200));
   const auto out = dir / "out";
-  const pid_t pid = spawn({"--threads", "1", "--config", config.string(), "--output", out.string()}, dir);
+  const pid_t pid =
+      spawn({"--threads", "1", "--config", config.string(), "--output", out.string()}, dir);
   int code = -1;
-  if (wait_until(pid, [&] { return history_rows(out / "history.csv") >= 2; }, code)) {
+  if (wait_until(
+          pid, [&] { return history_rows(out / "history.csv") >= 2; }, code)) {
     ::kill(pid, SIGINT);
     code = wait_for(pid);
   }
@@ -561,18 +622,21 @@ TEST_CASE("restart: SIGINT exits 130 with a checkpoint") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("restart: corrupted, truncated, foreign and edited checkpoints are refused with exit 2 saying which") {
+TEST_CASE(
+    "restart: corrupted, truncated, foreign and edited checkpoints are refused with exit 2 saying "
+    "which") {
   const auto dir = scratch("refuse");
   const auto config = dir / "block.json";
   write(config, unloaded_block(2));
   const auto out = dir / "out";
-  REQUIRE(run("--quiet --config " + quote(config) + " --output " + quote(out.string()), dir).exit_code == 0);
+  REQUIRE(run("--quiet --config " + quote(config) + " --output " + quote(out.string()), dir)
+              .exit_code == 0);
   const auto good = out / "checkpoint.h5";
   const std::string bytes = slurp(good);
   REQUIRE(bytes.size() > 100000);
   auto restart = [&](const fs::path& cfg, const fs::path& checkpoint) {
-    return run("--quiet --config " + quote(cfg) + " --output " + quote((dir / "resumed").string()) + " --restart " +
-                   quote(checkpoint.string()),
+    return run("--quiet --config " + quote(cfg) + " --output " + quote((dir / "resumed").string()) +
+                   " --restart " + quote(checkpoint.string()),
                dir);
   };
   {
@@ -582,20 +646,23 @@ TEST_CASE("restart: corrupted, truncated, foreign and edited checkpoints are ref
   }
   {  // bytes flipped in the middle (inside the displacement data)
     std::string damaged = bytes;
-    for (std::size_t k = damaged.size() / 2; k < damaged.size() / 2 + 16; ++k) damaged[k] = static_cast<char>(~damaged[k]);
+    for (std::size_t k = damaged.size() / 2; k < damaged.size() / 2 + 16; ++k)
+      damaged[k] = static_cast<char>(~damaged[k]);
     write(dir / "corrupted.h5", damaged);
     const auto r = restart(config, dir / "corrupted.h5");
     INFO(r.err);
     CHECK(r.exit_code == 2);
     CHECK(r.err.find("--restart:") != std::string::npos);
-    CHECK((r.err.find("corrupted") != std::string::npos || r.err.find("damaged") != std::string::npos));
+    CHECK((r.err.find("corrupted") != std::string::npos ||
+           r.err.find("damaged") != std::string::npos));
   }
   for (std::size_t size : {bytes.size() / 2, bytes.size() - 1, std::size_t{100}, std::size_t{0}}) {
     write(dir / "truncated.h5", bytes.substr(0, size));
     const auto r = restart(config, dir / "truncated.h5");
     INFO(size << ": " << r.err);
     CHECK(r.exit_code == 2);
-    CHECK((r.err.find("truncated") != std::string::npos || r.err.find("not an HDF5 file") != std::string::npos));
+    CHECK((r.err.find("truncated") != std::string::npos ||
+           r.err.find("not an HDF5 file") != std::string::npos));
   }
   {
     const auto r = restart(config, dir / "missing.h5");
@@ -611,7 +678,8 @@ TEST_CASE("restart: corrupted, truncated, foreign and edited checkpoints are ref
     CHECK(r.exit_code == 2);
     CHECK(r.err.find("model was edited") != std::string::npos);
     CHECK(r.err.find("materials.iso.E1 changed from 1000 to 1001") != std::string::npos);
-    const auto v = run("--validate --config " + quote(edited) + " --restart " + quote(good.string()), dir);
+    const auto v =
+        run("--validate --config " + quote(edited) + " --restart " + quote(good.string()), dir);
     CHECK(v.exit_code == 2);
   }
   {  // another scene

@@ -20,13 +20,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scene(const std::string& name) { return fs::path(LPM_SOURCE_DIR) / "tests" / "app" / "verification" / (name + ".json"); }
+fs::path scene(const std::string& name) {
+  return fs::path(LPM_SOURCE_DIR) / "tests" / "app" / "verification" / (name + ".json");
+}
 
 fs::path run_scene(const std::string& name) {
-  const auto out = fs::temp_directory_path() / ("lpm_verify_" + name + "_" + std::to_string(::getpid()));
+  const auto out =
+      fs::temp_directory_path() / ("lpm_verify_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const std::string cmd = std::string(LPM_BINARY) + " --config " + scene(name).string() + " --output " + out.string() +
-                          " --threads 2 --quiet > /dev/null 2> " + (fs::temp_directory_path() / (name + ".err")).string();
+  const std::string cmd = std::string(LPM_BINARY) + " --config " + scene(name).string() +
+                          " --output " + out.string() + " --threads 2 --quiet > /dev/null 2> " +
+                          (fs::temp_directory_path() / (name + ".err")).string();
   REQUIRE(std::system(cmd.c_str()) == 0);
   return out;
 }
@@ -61,12 +65,15 @@ std::map<std::string, double> last_history_row(const fs::path& path) {
 // Linear interpolation of v(z) at z0 (z ascending).
 double at(const std::vector<double>& z, const std::vector<double>& v, double z0) {
   for (std::size_t i = 0; i + 1 < z.size(); ++i)
-    if (z0 >= z[i] && z0 <= z[i + 1]) return v[i] + (v[i + 1] - v[i]) * (z0 - z[i]) / (z[i + 1] - z[i]);
+    if (z0 >= z[i] && z0 <= z[i + 1])
+      return v[i] + (v[i + 1] - v[i]) * (z0 - z[i]) / (z[i + 1] - z[i]);
   FAIL("z0 outside the profile");
   return 0;
 }
 
-double error_pct(double value, double exact) { return 100.0 * (value / exact - 1.0); }
+double error_pct(double value, double exact) {
+  return 100.0 * (value / exact - 1.0);
+}
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -129,12 +136,15 @@ TEST_CASE("Pagano plate [0/90/0], S = 4, 2 layers per ply (full plate), against 
   CHECK(row.at("load_fz") == doctest::Approx(-4 * 16 / (kPi * kPi)).epsilon(0.005));
 }
 
-TEST_CASE("[0/90]s IM7/8552 coupon in tension, 2 layers per ply: modulus against CLT and F/u against FE") {
+TEST_CASE(
+    "[0/90]s IM7/8552 coupon in tension, 2 layers per ply: modulus against CLT and F/u against "
+    "FE") {
   // 12960 particles, ~10-25 s on a loaded 2-core machine.
   const auto out = run_scene("tension_n2");
   const auto row = last_history_row(out / "history.csv");
   const double F = row.at("right_fx");
-  const double eps = (row.at("m2_ux") - row.at("m1_ux")) / 5.0;  // monitor layers at x' = 2.5 and 7.5 mm
+  const double eps =
+      (row.at("m2_ux") - row.at("m1_ux")) / 5.0;  // monitor layers at x' = 2.5 and 7.5 mm
   const double E = F / (2.5 * 1.0) / eps;
   const double E_err = error_pct(E, 90648.13);  // CLT Ex of the free laminate (tools/lpm_ref)
   MESSAGE("E_gauge = " << E << " MPa (error against CLT " << E_err << " %)");

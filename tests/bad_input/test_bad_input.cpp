@@ -5,9 +5,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <doctest/doctest.h>
 #include <chrono>
 #include <cstdlib>
-#include <doctest/doctest.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -33,11 +33,14 @@ std::string read_text(const fs::path& path) {
   return text.str();
 }
 
-json manifest() { return json::parse(read_text(kDir / "cases.json")); }
+json manifest() {
+  return json::parse(read_text(kDir / "cases.json"));
+}
 
 std::string substitute(std::string text, const std::map<std::string, std::string>& vars) {
   for (const auto& [key, value] : vars) {
-    for (std::size_t p = text.find(key); p != std::string::npos; p = text.find(key, p + value.size()))
+    for (std::size_t p = text.find(key); p != std::string::npos;
+         p = text.find(key, p + value.size()))
       text.replace(p, key.size(), value);
   }
   return text;
@@ -68,9 +71,11 @@ struct Outcome {
 };
 
 /// Runs lpm-dr with `args` under a time limit, capturing stdout and stderr in `scratch`.
-Outcome run_lpm(const std::vector<std::string>& args, const fs::path& scratch, int timeout_seconds) {
+Outcome run_lpm(const std::vector<std::string>& args, const fs::path& scratch,
+                int timeout_seconds) {
   const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  std::string command = "timeout -k 5 " + std::to_string(timeout_seconds) + " " + shell_quote(LPM_BINARY);
+  std::string command =
+      "timeout -k 5 " + std::to_string(timeout_seconds) + " " + shell_quote(LPM_BINARY);
   for (const auto& a : args) command += " " + shell_quote(a);
   command += " </dev/null >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
   const auto start = std::chrono::steady_clock::now();
@@ -87,7 +92,8 @@ Outcome run_lpm(const std::vector<std::string>& args, const fs::path& scratch, i
 struct Scratch {
   fs::path dir;
   explicit Scratch(const std::string& name)
-      : dir(fs::temp_directory_path() / ("lpm-bad-input-" + std::to_string(::getpid()) + "-" + name)) {
+      : dir(fs::temp_directory_path() /
+            ("lpm-bad-input-" + std::to_string(::getpid()) + "-" + name)) {
     fs::remove_all(dir);
     fs::create_directories(dir / "tmp");
   }
@@ -114,10 +120,11 @@ TEST_CASE("bad input: each case exits with code 2 and a message naming the culpr
         }
       }
       Scratch scratch(name);
-      const std::map<std::string, std::string> vars{{"{case}", (kDir / "cases" / (name + ".json")).string()},
-                                                    {"{base}", (kDir / "base.json").string()},
-                                                    {"{tests}", kDir.string()},
-                                                    {"{tmp}", (scratch.dir / "tmp").string()}};
+      const std::map<std::string, std::string> vars{
+          {"{case}", (kDir / "cases" / (name + ".json")).string()},
+          {"{base}", (kDir / "base.json").string()},
+          {"{tests}", kDir.string()},
+          {"{tmp}", (scratch.dir / "tmp").string()}};
       std::vector<std::string> args;
       for (const auto& a : c.at("args")) args.push_back(substitute(a.get<std::string>(), vars));
       const int max_seconds = c.value("max_seconds", 30);
@@ -127,7 +134,8 @@ TEST_CASE("bad input: each case exits with code 2 and a message naming the culpr
       CHECK(o.seconds < max_seconds);
       std::vector<std::string> fragments;
       if (c.at("expect_message").is_array()) {
-        for (const auto& f : c.at("expect_message")) fragments.push_back(substitute(f.get<std::string>(), vars));
+        for (const auto& f : c.at("expect_message"))
+          fragments.push_back(substitute(f.get<std::string>(), vars));
       } else {
         fragments.push_back(substitute(c.at("expect_message").get<std::string>(), vars));
       }
@@ -153,9 +161,11 @@ TEST_CASE("bad input: the manifest and the case files agree") {
       const std::string arg = a.get<std::string>();
       if (arg.find("{case}") != std::string::npos) {
         referenced.insert(name + ".json");
-        CHECK_MESSAGE(fs::exists(kDir / "cases" / (name + ".json")), "missing case file for " << name);
+        CHECK_MESSAGE(fs::exists(kDir / "cases" / (name + ".json")),
+                      "missing case file for " << name);
       }
-      if (auto p = arg.find("{tests}/cases/"); p != std::string::npos) referenced.insert(fs::path(arg).filename().string());
+      if (auto p = arg.find("{tests}/cases/"); p != std::string::npos)
+        referenced.insert(fs::path(arg).filename().string());
     }
   }
   for (const auto& entry : fs::directory_iterator(kDir / "cases")) {
@@ -166,7 +176,8 @@ TEST_CASE("bad input: the manifest and the case files agree") {
 
 TEST_CASE("bad input: the base scene the cases are variants of is valid") {
   Scratch scratch("base");
-  const Outcome o = run_lpm({"--config", (kDir / "base.json").string(), "--validate"}, scratch.dir, 30);
+  const Outcome o =
+      run_lpm({"--config", (kDir / "base.json").string(), "--validate"}, scratch.dir, 30);
   INFO(o.describe());
   CHECK(o.exit_code == 0);
   CHECK(o.out.find("ok: the scene is valid") != std::string::npos);

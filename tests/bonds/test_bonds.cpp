@@ -2,10 +2,10 @@
 
 #include <set>
 
+#include "../support/scenes.hpp"
 #include "lpm/bonds/bond_table.hpp"
 #include "lpm/bonds/directions.hpp"
 #include "lpm/core/error.hpp"
-#include "../support/scenes.hpp"
 
 using namespace lpm;
 using material::Family;
@@ -27,7 +27,9 @@ TEST_CASE("directions: opposites pair up, shells have 6 and 12 members") {
 }
 
 TEST_CASE("a 90 degree ply permutes the families (THEORY.md section 6)") {
-  auto fam = [](int dx, int dy, int dz, double angle) { return bonds::family_in_ply(bonds::direction_index(dx, dy, dz), angle); };
+  auto fam = [](int dx, int dy, int dz, double angle) {
+    return bonds::family_in_ply(bonds::direction_index(dx, dy, dz), angle);
+  };
   CHECK(fam(1, 0, 0, 0) == Family::a1);
   CHECK(fam(0, 1, 0, 0) == Family::a2);
   CHECK(fam(0, 0, -1, 0) == Family::a3);
@@ -44,13 +46,17 @@ TEST_CASE("a 90 degree ply permutes the families (THEORY.md section 6)") {
   CHECK_THROWS_AS(fam(1, 0, 0, 45), InputError);
 }
 
-TEST_CASE("bond table of a full block: counts, symmetry, mates, and cell list agrees with brute force") {
+TEST_CASE(
+    "bond table of a full block: counts, symmetry, mates, and cell list agrees with brute force") {
   const int nx = 6, ny = 4, nz = 3;
-  auto m = test::model_from(test::block_scene(nx, ny, R"([{"material": "IM7", "thickness": 3}])", test::kMonitor));
+  auto m = test::model_from(
+      test::block_scene(nx, ny, R"([{"material": "IM7", "thickness": 3}])", test::kMonitor));
   REQUIRE(m.particles.size() == static_cast<std::size_t>(nx * ny * nz));
-  // Exact pair counts for a box: shell 1 along each axis, shell 2 in each of the three planes (2 diagonals).
+  // Exact pair counts for a box: shell 1 along each axis, shell 2 in each of the three planes (2
+  // diagonals).
   const long shell1 = (nx - 1L) * ny * nz + nx * (ny - 1L) * nz + nx * ny * (nz - 1L);
-  const long shell2 = 2 * ((nx - 1L) * (ny - 1L) * nz + (nx - 1L) * ny * (nz - 1L) + nx * (ny - 1L) * (nz - 1L));
+  const long shell2 =
+      2 * ((nx - 1L) * (ny - 1L) * nz + (nx - 1L) * ny * (nz - 1L) + nx * (ny - 1L) * (nz - 1L));
   CHECK(bonds::count_pairs(m.bonds) == static_cast<std::size_t>(shell1 + shell2));
   // Brute force over all pairs.
   const auto& x = m.particles.position;
@@ -58,7 +64,8 @@ TEST_CASE("bond table of a full block: counts, symmetry, mates, and cell list ag
   for (std::size_t i = 0; i < m.particles.size(); ++i)
     for (std::size_t j = i + 1; j < m.particles.size(); ++j) {
       double d2 = 0;
-      for (int a = 0; a < 3; ++a) d2 += (x[3 * i + a] - x[3 * j + a]) * (x[3 * i + a] - x[3 * j + a]);
+      for (int a = 0; a < 3; ++a)
+        d2 += (x[3 * i + a] - x[3 * j + a]) * (x[3 * i + a] - x[3 * j + a]);
       brute += d2 < 2.0 + 1e-9;
     }
   CHECK(brute == bonds::count_pairs(m.bonds));
@@ -70,7 +77,8 @@ TEST_CASE("bond table of a full block: counts, symmetry, mates, and cell list ag
   }
   // Interior particles own 18 bond ends.
   std::size_t full = 0;
-  for (std::size_t i = 0; i < m.particles.size(); ++i) full += (m.bonds.row_begin[i + 1] - m.bonds.row_begin[i]) == 18;
+  for (std::size_t i = 0; i < m.particles.size(); ++i)
+    full += (m.bonds.row_begin[i + 1] - m.bonds.row_begin[i]) == 18;
   CHECK(full == static_cast<std::size_t>((nx - 2) * (ny - 2) * (nz - 2)));
 }
 
@@ -78,17 +86,20 @@ TEST_CASE("a notch removes exactly the bonds that cross it, a hole removes the s
   const std::string plies = R"([{"material": "IM7", "thickness": 2}])";
   auto intact = test::model_from(test::block_scene(8, 8, plies, test::kMonitor));
   // Notch along y = 4 (a plane between site rows 3 and 4) from x = 0 to x = 3: it cuts, per layer,
-  // the ±y bonds of columns 0..2 (3) and the in-plane diagonals crossing it: (0..2)->(1..3) and back: 3 + 3.
+  // the ±y bonds of columns 0..2 (3) and the in-plane diagonals crossing it: (0..2)->(1..3) and
+  // back: 3 + 3.
   const std::string notch = R"(, "cutouts": [{"type": "notch", "from": [0, 4], "to": [3, 4]}])";
   std::string scene = test::block_scene(8, 8, plies, test::kMonitor);
   scene.insert(scene.find("}, \"boundary\""), notch);
   auto notched = test::model_from(scene);
   const std::size_t removed = bonds::count_pairs(intact.bonds) - bonds::count_pairs(notched.bonds);
-  // Per layer: 3 (±y) + 3 + 3 (xy diagonals, the last diagonal from column 2 to 3 still crosses x<3);
-  // through-thickness diagonals in the yz plane cross too: 3 per layer pair (2 diagonals each).
+  // Per layer: 3 (±y) + 3 + 3 (xy diagonals, the last diagonal from column 2 to 3 still crosses
+  // x<3); through-thickness diagonals in the yz plane cross too: 3 per layer pair (2 diagonals
+  // each).
   CHECK(removed == 2 * (3 + 6) + 1 * (3 * 2));
   std::string holed = test::block_scene(8, 8, plies, test::kMonitor);
-  holed.insert(holed.find("}, \"boundary\""), R"(, "cutouts": [{"type": "hole", "center": [4, 4], "radius": 1.2}])");
+  holed.insert(holed.find("}, \"boundary\""),
+               R"(, "cutouts": [{"type": "hole", "center": [4, 4], "radius": 1.2}])");
   auto h = test::model_from(holed);
   // Sites at (i+1/2, j+1/2): those within 1.2 of (4,4) are the 4 around the centre (distance 0.707)
   // and not the next ring (distance 1.58).

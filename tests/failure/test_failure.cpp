@@ -26,15 +26,15 @@ namespace {
 constexpr double E1 = 171420, E2 = 9080, G12 = 5290, G13 = 5290, nu12 = 0.32, Xt = 2326, Yt = 62.3;
 
 json im7(const json& failure) {
-  return {{"E1", E1}, {"E2", E2},     {"E3", E2},     {"G12", G12},   {"G13", G13},
+  return {{"E1", E1},    {"E2", E2},     {"E3", E2},     {"G12", G12},   {"G13", G13},
           {"G23", 3500}, {"nu12", nu12}, {"nu13", nu12}, {"nu23", 0.30}, {"failure", failure}};
 }
 const json kStrength = {{"criterion", "strength"}, {"Xt", Xt}, {"Yt", Yt}, {"S12", 92.3}};
 
 /// A coupon L × W with the given plies (angle, thickness), rollers at both ends (x only, `grip`
 /// layers) and two pins against rigid-body motion; the right end is pulled by `pull` along x.
-json coupon(double R, double L, double W, const std::vector<std::pair<double, double>>& plies, double pull,
-            int increments, const json& failure_material = kStrength) {
+json coupon(double R, double L, double W, const std::vector<std::pair<double, double>>& plies,
+            double pull, int increments, const json& failure_material = kStrength) {
   json stack = json::array();
   double T = 0;
   for (const auto& [angle, t] : plies) {
@@ -51,7 +51,9 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
           {"boundary",
            {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
             {{"name", "pin_z"}, {"region", {{"box", {{0, 0, 0}, {h, W, h / 2}}}}}, {"fix", {"z"}}},
-            {{"name", "pin_y"}, {"region", {{"box", {{0, W / 2 - h, 0}, {h, W / 2, T}}}}}, {"fix", {"y"}}},
+            {{"name", "pin_y"},
+             {"region", {{"box", {{0, W / 2 - h, 0}, {h, W / 2, T}}}}},
+             {"fix", {"y"}}},
             {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", pull}}}}}},
           {"loading", {{"increments", increments}}},
           {"failure", {{"enabled", true}, {"max_rebalances", 2000}}},
@@ -61,7 +63,7 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
 struct Run {
   std::vector<lpm::io::HistoryRow> history;
   lpm::app::RunSummary summary;
-  int right = -1;                 // index of the loaded group
+  int right = -1;  // index of the loaded group
   bool symmetric_every_row = true;
   bool finite_every_row = true;
   std::int64_t rows_checked = 0;
@@ -69,8 +71,8 @@ struct Run {
 };
 
 bool finite_row(const lpm::io::HistoryRow& r) {
-  if (!std::isfinite(r.strain_energy) || !std::isfinite(r.external_work) || !std::isfinite(r.released_energy) ||
-      !std::isfinite(r.residual))
+  if (!std::isfinite(r.strain_energy) || !std::isfinite(r.external_work) ||
+      !std::isfinite(r.released_energy) || !std::isfinite(r.residual))
     return false;
   for (double v : r.group_values)
     if (!std::isfinite(v)) return false;
@@ -80,7 +82,8 @@ bool finite_row(const lpm::io::HistoryRow& r) {
 Run run(const json& scene, const std::string& name, int threads = 2) {
   auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), name + ".json"));
   lpm::app::RunOptions options;
-  options.output_directory = fs::temp_directory_path() / ("lpm_failure_" + name + "_" + std::to_string(::getpid()));
+  options.output_directory =
+      fs::temp_directory_path() / ("lpm_failure_" + name + "_" + std::to_string(::getpid()));
   options.quiet = true;
   options.threads = threads;
   fs::remove_all(options.output_directory);
@@ -99,14 +102,19 @@ Run run(const json& scene, const std::string& name, int threads = 2) {
   out.summary = sim.run();
   out.history = sim.history();
   for (std::size_t g = 0; g < model.boundary.groups.size(); ++g)
-    if (model.boundary.groups[g].name == "right" || model.boundary.groups[g].name == "top") out.right = static_cast<int>(g);
+    if (model.boundary.groups[g].name == "right" || model.boundary.groups[g].name == "top")
+      out.right = static_cast<int>(g);
   out.bond_state = model.bonds.state;
   fs::remove_all(options.output_directory);
   return out;
 }
 
-double ux(const Run& r, std::size_t row) { return r.history[row].group_values[6 * r.right + 0]; }
-double fx(const Run& r, std::size_t row) { return r.history[row].group_values[6 * r.right + 3]; }
+double ux(const Run& r, std::size_t row) {
+  return r.history[row].group_values[6 * r.right + 0];
+}
+double fx(const Run& r, std::size_t row) {
+  return r.history[row].group_values[6 * r.right + 3];
+}
 
 double peak_force(const Run& r) {
   double peak = 0;
@@ -122,20 +130,22 @@ std::size_t first_break_row(const Run& r) {
 
 }  // namespace
 
-TEST_CASE("UD 0 coupon, strength criterion: peak stress within 5 % of Xt, fibre bonds break first") {
+TEST_CASE(
+    "UD 0 coupon, strength criterion: peak stress within 5 % of Xt, fibre bonds break first") {
   // 2.5 × 1 × 0.5 mm, R = 0.0625 (640 particles): E11 of the lattice is within 1 % of E1.
   auto scene = coupon(0.0625, 2.5, 1.0, {{0, 0.5}}, 0.04, 40);
   scene["failure"]["batch_fraction"] = 0.98;
   scene["failure"]["stop_at_load_fraction"] = 0.5;
   const auto r = run(scene, "ud0");
   const double peak_stress = peak_force(r) / (1.0 * 0.5);
-  MESSAGE("UD 0: peak " << peak_stress << " MPa vs Xt " << Xt << " (" << 100 * (peak_stress / Xt - 1) << " %), "
-                        << r.history.size() << " rows, " << r.summary.broken_bonds << " bonds");
+  MESSAGE("UD 0: peak " << peak_stress << " MPa vs Xt " << Xt << " ("
+                        << 100 * (peak_stress / Xt - 1) << " %), " << r.history.size() << " rows, "
+                        << r.summary.broken_bonds << " bonds");
   CHECK(std::abs(peak_stress / Xt - 1) < 0.05);
   const auto first = first_break_row(r);
   REQUIRE(first < r.history.size());
-  CHECK(r.history[first].broken_by_group[0] > 0);  // fibre
-  CHECK(r.history[first].broken_by_group[1] == 0);  // no matrix bond before the fibres go
+  CHECK(r.history[first].broken_by_group[0] > 0);            // fibre
+  CHECK(r.history[first].broken_by_group[1] == 0);           // no matrix bond before the fibres go
   CHECK(fx(r, r.history.size() - 1) < 0.5 * peak_force(r));  // it broke
   CHECK(r.symmetric_every_row);
   CHECK(r.finite_every_row);
@@ -149,8 +159,9 @@ TEST_CASE("UD 90 coupon, strength criterion: transverse bonds break first, peak 
   scene["failure"]["stop_at_load_fraction"] = 0.97;
   const auto r = run(scene, "ud90");
   const double peak_stress = peak_force(r) / (4.0 * 2.0);
-  MESSAGE("UD 90: peak " << peak_stress << " MPa vs Yt " << Yt << " (" << 100 * (peak_stress / Yt - 1) << " %), "
-                         << r.history.size() << " rows, " << r.summary.broken_bonds << " bonds");
+  MESSAGE("UD 90: peak " << peak_stress << " MPa vs Yt " << Yt << " ("
+                         << 100 * (peak_stress / Yt - 1) << " %), " << r.history.size() << " rows, "
+                         << r.summary.broken_bonds << " bonds");
   CHECK(peak_stress / Yt - 1 > -0.08);
   CHECK(peak_stress / Yt - 1 < 0.02);
   const auto first = first_break_row(r);
@@ -161,7 +172,9 @@ TEST_CASE("UD 90 coupon, strength criterion: transverse bonds break first, peak 
   CHECK(r.finite_every_row);
 }
 
-TEST_CASE("[0/90]s coupon: 90-degree transverse bonds fail first at the CLT strain, stiffness drops, fibres fail at Xt/E1") {
+TEST_CASE(
+    "[0/90]s coupon: 90-degree transverse bonds fail first at the CLT strain, stiffness drops, "
+    "fibres fail at Xt/E1") {
   // CLT (plane stress, reduced stiffnesses) for the first-ply failure strain: the 90° plies'
   // transverse stress σ2 = Q22 εx + Q12 εy reaches Yt, with εy = −(A12/A22) εx of the laminate.
   const double nu21 = nu12 * E2 / E1, d = 1 - nu12 * nu21;
@@ -174,7 +187,8 @@ TEST_CASE("[0/90]s coupon: 90-degree transverse bonds fail first at the CLT stra
   const double strain_final = Xt / E1;
 
   const double R = 0.0625, L = 1.5, W = 0.5;
-  auto scene = coupon(R, L, W, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.016 * (L - 2 * R), 40);
+  auto scene =
+      coupon(R, L, W, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.016 * (L - 2 * R), 40);
   scene["failure"]["batch_fraction"] = 0.98;
   scene["failure"]["stop_at_load_fraction"] = 0.5;
   const auto r = run(scene, "crossply");
@@ -189,19 +203,20 @@ TEST_CASE("[0/90]s coupon: 90-degree transverse bonds fail first at the CLT stra
   const double strain_peak = ux(r, peak_row) / gauge;
   const double k_initial = fx(r, 0) / ux(r, 0);
   const double k_secant = fx(r, peak_row) / ux(r, peak_row);
-  MESSAGE("[0/90]s: first break at strain " << strain_first << " vs CLT " << strain_fpf << " ("
-                                             << 100 * (strain_first / strain_fpf - 1) << " %), final failure at "
-                                             << strain_peak << " vs Xt/E1 " << strain_final << " ("
-                                             << 100 * (strain_peak / strain_final - 1) << " %), secant/initial "
-                                             << k_secant / k_initial << ", " << r.history.size() << " rows, "
-                                             << r.summary.broken_bonds << " bonds");
+  MESSAGE("[0/90]s: first break at strain "
+          << strain_first << " vs CLT " << strain_fpf << " ("
+          << 100 * (strain_first / strain_fpf - 1) << " %), final failure at " << strain_peak
+          << " vs Xt/E1 " << strain_final << " (" << 100 * (strain_peak / strain_final - 1)
+          << " %), secant/initial " << k_secant / k_initial << ", " << r.history.size() << " rows, "
+          << r.summary.broken_bonds << " bonds");
   // The first bonds to break are transverse (matrix) bonds of the 90° plies.
   CHECK(r.history[first].broken_by_group[1] > 0);
   CHECK(r.history[first].broken_by_group[0] == 0);
   CHECK(std::abs(strain_first / strain_fpf - 1) < 0.05);
   CHECK(k_secant < 0.99 * k_initial);
   CHECK(std::abs(strain_peak / strain_final - 1) < 0.10);
-  CHECK(r.history[peak_row + 1 < r.history.size() ? peak_row + 1 : peak_row].broken_by_group[0] > 0);
+  CHECK(r.history[peak_row + 1 < r.history.size() ? peak_row + 1 : peak_row].broken_by_group[0] >
+        0);
   CHECK(r.symmetric_every_row);
   CHECK(r.finite_every_row);
 }
@@ -210,31 +225,42 @@ namespace {
 
 /// Double-cantilever beam: two 0° arms of thickness h, width b, pre-crack of length a in the
 /// mid-plane (a delamination cut-out), the arms' ends opened by ±delta, the far end held in x, y.
-json dcb(double R, double a, double L, double b, double h, double delta, int increments, double G1c) {
+json dcb(double R, double a, double L, double b, double h, double delta, int increments,
+         double G1c) {
   const double s = 2 * R;
   const json energy = {{"criterion", "energy"}, {"G1c", G1c}, {"G2c", 4 * G1c}};
   json m = im7(energy);
-  return {{"title", "dcb"},
-          {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", R}}},
-          {"materials", {{"m", m}}},
-          {"laminate",
-           {{"plies", {{{"material", "m"}, {"angle", 0}, {"thickness", h}}, {{"material", "m"}, {"angle", 0}, {"thickness", h}}}},
-            {"interface", {{"failure", energy}}}}},
-          {"specimen",
-           {{"length", L}, {"width", b}, {"cutouts", {{{"type", "delamination"}, {"z", h}, {"from", {0, 0}}, {"to", {a, b}}}}}}},
-          {"boundary",
-           {{{"name", "top"}, {"region", {{"box", {{0, 0, h}, {s, b, 2 * h}}}}}, {"displacement", {{"z", delta}}}},
-            {{"name", "bottom"}, {"region", {{"box", {{0, 0, 0}, {s, b, h}}}}}, {"displacement", {{"z", -delta}}}},
-            {{"name", "far"}, {"region", {{"face", "x+"}}}, {"fix", {"x", "y"}}}}},
-          {"loading", {{"increments", increments}}},
-          {"failure", {{"enabled", true}, {"stop_at_load_fraction", 0.9}, {"max_rebalances", 2000}}},
-          {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
+  return {
+      {"title", "dcb"},
+      {"units", "mm-N-MPa"},
+      {"lattice", {{"radius", R}}},
+      {"materials", {{"m", m}}},
+      {"laminate",
+       {{"plies",
+         {{{"material", "m"}, {"angle", 0}, {"thickness", h}},
+          {{"material", "m"}, {"angle", 0}, {"thickness", h}}}},
+        {"interface", {{"failure", energy}}}}},
+      {"specimen",
+       {{"length", L},
+        {"width", b},
+        {"cutouts", {{{"type", "delamination"}, {"z", h}, {"from", {0, 0}}, {"to", {a, b}}}}}}},
+      {"boundary",
+       {{{"name", "top"},
+         {"region", {{"box", {{0, 0, h}, {s, b, 2 * h}}}}},
+         {"displacement", {{"z", delta}}}},
+        {{"name", "bottom"},
+         {"region", {{"box", {{0, 0, 0}, {s, b, h}}}}},
+         {"displacement", {{"z", -delta}}}},
+        {{"name", "far"}, {"region", {{"face", "x+"}}}, {"fix", {"x", "y"}}}}},
+      {"loading", {{"increments", increments}}},
+      {"failure", {{"enabled", true}, {"stop_at_load_fraction", 0.9}, {"max_rebalances", 2000}}},
+      {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
 }
 
 }  // namespace
 
-TEST_CASE("double-cantilever beam, energy criterion: compliance and critical load against beam theory") {
+TEST_CASE(
+    "double-cantilever beam, energy criterion: compliance and critical load against beam theory") {
   // 20 × 1 × 2 mm, arms h = 1 mm of 4 layers, a = 10 mm, R = 0.125 (2560 particles).
   const double R = 0.125, a = 10, L = 20, b = 1, h = 1, G1c = 0.21;
   const auto r = run(dcb(R, a, L, b, h, 0.3, 30, G1c), "dcb");
@@ -247,21 +273,25 @@ TEST_CASE("double-cantilever beam, energy criterion: compliance and critical loa
   const double a_eff = a + R / 2 - R + chi * h;
   const double C_beam = 8 * std::pow(a_eff, 3) / (E1 * b * h * h * h);
   const double P_beam = (b / a_eff) * std::sqrt(G1c * E1 * h * h * h / 12);
-  const double P_plain = (b / a) * std::sqrt(G1c * E1 * h * h * h / 12);  // the issue's formula, no root rotation
-  const double C = 2 * r.history[0].group_values[6 * r.right + 2] / r.history[0].group_values[6 * r.right + 5];
+  const double P_plain =
+      (b / a) * std::sqrt(G1c * E1 * h * h * h / 12);  // the issue's formula, no root rotation
+  const double C =
+      2 * r.history[0].group_values[6 * r.right + 2] / r.history[0].group_values[6 * r.right + 5];
   double P_max = 0;
   for (const auto& row : r.history) P_max = std::max(P_max, row.group_values[6 * r.right + 5]);
   const auto first = first_break_row(r);
   REQUIRE(first < r.history.size());
-  MESSAGE("DCB: C " << C << " vs corrected beam theory " << C_beam << " (" << 100 * (C / C_beam - 1) << " %); P_c " << P_max
-                    << " vs " << P_beam << " (" << 100 * (P_max / P_beam - 1) << " %), vs the uncorrected " << P_plain << " ("
-                    << 100 * (P_max / P_plain - 1) << " %); " << r.history.size() << " rows, " << r.summary.broken_bonds
-                    << " bonds");
+  MESSAGE("DCB: C " << C << " vs corrected beam theory " << C_beam << " (" << 100 * (C / C_beam - 1)
+                    << " %); P_c " << P_max << " vs " << P_beam << " ("
+                    << 100 * (P_max / P_beam - 1) << " %), vs the uncorrected " << P_plain << " ("
+                    << 100 * (P_max / P_plain - 1) << " %); " << r.history.size() << " rows, "
+                    << r.summary.broken_bonds << " bonds");
   CHECK(std::abs(C / C_beam - 1) < 0.10);
   // Only interface bonds break: the crack runs along the pre-crack plane.
   CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
   // Measured −19 % against the corrected value (the lattice's effective toughness with the
-  // energy calibration of THEORY §9 and the cleavage rule is ≈ 0.65 G1c): the issue's 15 % is not met.
+  // energy calibration of THEORY §9 and the cleavage rule is ≈ 0.65 G1c): the issue's 15 % is not
+  // met.
   CHECK(P_max / P_beam - 1 > -0.25);
   CHECK(P_max / P_beam - 1 < 0.15);
   // The crack grows stably after the peak: the load falls while the opening grows.
@@ -270,7 +300,9 @@ TEST_CASE("double-cantilever beam, energy criterion: compliance and critical loa
   CHECK(r.finite_every_row);
 }
 
-TEST_CASE("breaking protocol: a batch within the fraction and the single most critical bond give the same peak") {
+TEST_CASE(
+    "breaking protocol: a batch within the fraction and the single most critical bond give the "
+    "same peak") {
   // Edge-notched [0/90]s coupon (1 × 0.5 × 0.5 mm, R = 0.03125, 4 layers per ply, 4096
   // particles), strength criterion: the 90° plies crack and the 0° plies split from the notch
   // long before the peak (measured: first break in row 4, peak after ~750 broken bonds), so the
@@ -278,17 +310,20 @@ TEST_CASE("breaking protocol: a batch within the fraction and the single most cr
   // or exact ties) and 0.9 (every bond within 10 % of it) must give the same peak within 2 %.
   std::vector<double> peaks;
   for (const double fraction : {1.0, 0.9}) {
-    auto scene = coupon(0.03125, 1.0, 0.5, {{0, 0.125}, {90, 0.125}, {90, 0.125}, {0, 0.125}}, 0.02, 24);
-    scene["specimen"]["cutouts"] = {{{"type", "notch"}, {"from", {0.5, 0.0}}, {"to", {0.5, 0.125}}}};
+    auto scene =
+        coupon(0.03125, 1.0, 0.5, {{0, 0.125}, {90, 0.125}, {90, 0.125}, {0, 0.125}}, 0.02, 24);
+    scene["specimen"]["cutouts"] = {
+        {{"type", "notch"}, {"from", {0.5, 0.0}}, {"to", {0.5, 0.125}}}};
     scene["failure"]["batch_fraction"] = fraction;
     scene["failure"]["stop_at_load_fraction"] = 0.9;
     const auto r = run(scene, "batch" + std::to_string(fraction));
     peaks.push_back(peak_force(r));
-    MESSAGE("batch_fraction " << fraction << ": peak " << peaks.back() << ", " << r.history.size() << " rows, "
-                              << r.summary.broken_bonds << " bonds");
+    MESSAGE("batch_fraction " << fraction << ": peak " << peaks.back() << ", " << r.history.size()
+                              << " rows, " << r.summary.broken_bonds << " bonds");
     CHECK(r.symmetric_every_row);
     CHECK(r.finite_every_row);
-    CHECK(r.rows_checked >= static_cast<std::int64_t>(r.history.size()));  // + rows of cut-back steps
+    CHECK(r.rows_checked >=
+          static_cast<std::int64_t>(r.history.size()));  // + rows of cut-back steps
     std::size_t peak_row = 0;
     for (std::size_t i = 0; i < r.history.size(); ++i)
       if (fx(r, i) > fx(r, peak_row)) peak_row = i;

@@ -4,9 +4,9 @@
 
 #include <cmath>
 
+#include "../support/scenes.hpp"
 #include "lpm/forces/forces.hpp"
 #include "lpm/material/orthotropic.hpp"
-#include "../support/scenes.hpp"
 
 using namespace lpm;
 
@@ -42,7 +42,9 @@ void check_against_finite_differences(app::Model& m, double amplitude) {
 
 }  // namespace
 
-TEST_CASE("forces are minus the gradient of the energy (cross-ply, tensor and cyclic closure, broken bonds)") {
+TEST_CASE(
+    "forces are minus the gradient of the energy (cross-ply, tensor and cyclic closure, broken "
+    "bonds)") {
   for (const char* closure : {"tensor", "cyclic"}) {
     CAPTURE(closure);
     std::string mat = std::string("{") + lpm::test::kIM7;
@@ -71,8 +73,8 @@ TEST_CASE("the per-particle shortcut T_ij*S_i is not what the kernel computes") 
   std::fill(sums.begin(), sums.end(), 0.0);
   auto local_only = m.constants;
   std::fill(local_only.T.begin(), local_only.T.end(), 0.0);
-  forces::compute_internal_forces(forces::make_view(m.bonds, m.particles.ply.data(), n, local_only), u.data(),
-                                  sums.data(), f_local.data());
+  forces::compute_internal_forces(forces::make_view(m.bonds, m.particles.ply.data(), n, local_only),
+                                  u.data(), sums.data(), f_local.data());
   double diff = 0, mag = 0;
   for (std::size_t k = 0; k < 3 * n; ++k) {
     diff = std::max(diff, std::abs(f[k] - f_local[k]));
@@ -81,7 +83,8 @@ TEST_CASE("the per-particle shortcut T_ij*S_i is not what the kernel computes") 
   CHECK(diff > 1e-3 * mag);
 }
 
-TEST_CASE("internal forces balance: zero net force and zero net moment, zero force under rigid motion") {
+TEST_CASE(
+    "internal forces balance: zero net force and zero net moment, zero force under rigid motion") {
   auto m = test::model_from(test::block_scene(5, 3, kCrossPly, test::kMonitor));
   const std::size_t n = m.particles.size();
   auto u = test::random_field(3 * n, 0.05, 3);
@@ -91,7 +94,8 @@ TEST_CASE("internal forces balance: zero net force and zero net moment, zero for
   for (std::size_t i = 0; i < n; ++i) {
     double x[3];
     for (int a = 0; a < 3; ++a) x[a] = m.particles.position[3 * i + a] + u[3 * i + a];
-    for (int a = 0; a < 3; ++a) F[a] += f[3 * i + a], scale = std::max(scale, std::abs(f[3 * i + a]));
+    for (int a = 0; a < 3; ++a)
+      F[a] += f[3 * i + a], scale = std::max(scale, std::abs(f[3 * i + a]));
     M[0] += x[1] * f[3 * i + 2] - x[2] * f[3 * i + 1];
     M[1] += x[2] * f[3 * i + 0] - x[0] * f[3 * i + 2];
     M[2] += x[0] * f[3 * i + 1] - x[1] * f[3 * i + 0];
@@ -114,10 +118,13 @@ TEST_CASE("internal forces balance: zero net force and zero net moment, zero for
   CHECK(std::abs(energy_at(m, u)) < 1e-12);
 }
 
-TEST_CASE("patch test: a homogeneous strain gives the virial stress C:eps in the bulk of a 0 and a 90 ply") {
+TEST_CASE(
+    "patch test: a homogeneous strain gives the virial stress C:eps in the bulk of a 0 and a 90 "
+    "ply") {
   // Deep interior particles of a homogeneously strained block must carry exactly σ = C:ε
   // (THEORY.md §3 constants, §7 virial), for a generic orthotropic ply and both closures.
-  const std::string generic = R"({"G": { "E1": 140000, "E2": 11000, "E3": 9000, "G12": 5500, "G13": 4800,
+  const std::string generic =
+      R"({"G": { "E1": 140000, "E2": 11000, "E3": 9000, "G12": 5500, "G13": 4800,
     "G23": 3600, "nu12": 0.28, "nu13": 0.31, "nu23": 0.42, "closure": "CLOSURE" }})";
   for (const char* closure : {"tensor", "cyclic"}) {
     for (double angle : {0.0, 90.0}) {
@@ -125,10 +132,14 @@ TEST_CASE("patch test: a homogeneous strain gives the virial stress C:eps in the
       CAPTURE(angle);
       std::string mats = generic;
       mats.replace(mats.find("CLOSURE"), 7, closure);
-      const std::string plies = R"([{"material": "G", "angle": )" + std::to_string(angle) + R"(, "thickness": 7}])";
+      const std::string plies =
+          R"([{"material": "G", "angle": )" + std::to_string(angle) + R"(, "thickness": 7}])";
       auto m = test::model_from(test::block_scene(7, 7, plies, test::kMonitor, mats));
-      const double eps[6] = {1.1e-6, -0.7e-6, 0.4e-6, 0.9e-6, -0.5e-6, 0.6e-6};  // Voigt, engineering shear
-      const double E[3][3] = {{eps[0], eps[5] / 2, eps[4] / 2}, {eps[5] / 2, eps[1], eps[3] / 2}, {eps[4] / 2, eps[3] / 2, eps[2]}};
+      const double eps[6] = {1.1e-6, -0.7e-6, 0.4e-6,
+                             0.9e-6, -0.5e-6, 0.6e-6};  // Voigt, engineering shear
+      const double E[3][3] = {{eps[0], eps[5] / 2, eps[4] / 2},
+                              {eps[5] / 2, eps[1], eps[3] / 2},
+                              {eps[4] / 2, eps[3] / 2, eps[2]}};
       const std::size_t n = m.particles.size();
       std::vector<double> u(3 * n), sums(forces::kShellSumStride * n), stress(6 * n);
       for (std::size_t i = 0; i < n; ++i)
@@ -152,7 +163,8 @@ TEST_CASE("patch test: a homogeneous strain gives the virial stress C:eps in the
         ++checked;
         for (int k = 0; k < 6; ++k) {
           CAPTURE(k);
-          CHECK(stress[6 * i + k] == doctest::Approx(expected[k]).epsilon(2e-5).scale(expected.norm()));
+          CHECK(stress[6 * i + k] ==
+                doctest::Approx(expected[k]).epsilon(2e-5).scale(expected.norm()));
         }
       }
       CHECK(checked == 27);
@@ -160,12 +172,16 @@ TEST_CASE("patch test: a homogeneous strain gives the virial stress C:eps in the
   }
 }
 
-TEST_CASE("a ply with k3 < 0 has a negative-energy checkerboard mode (why the stability check exists)") {
-  // Build the constants of an unstable ply directly (the model refuses such a material) and show the
-  // zone-corner mode u ∝ (-1)^(i+j+k) e2 lowers the energy (THEORY.md §4).
-  auto m = test::model_from(test::block_scene(8, 8, R"([{"material": "IM7", "angle": 0, "thickness": 8}])", test::kMonitor));
-  material::EngineeringConstants bad{171420, 9080, 9080, 7170, 7170, 3500, 0.32, 0.32, 0.30};  // T300/5208-like
-  const auto springs = material::spring_constants(material::stiffness_matrix(bad), 0.5, material::Closure::tensor);
+TEST_CASE(
+    "a ply with k3 < 0 has a negative-energy checkerboard mode (why the stability check exists)") {
+  // Build the constants of an unstable ply directly (the model refuses such a material) and show
+  // the zone-corner mode u ∝ (-1)^(i+j+k) e2 lowers the energy (THEORY.md §4).
+  auto m = test::model_from(test::block_scene(
+      8, 8, R"([{"material": "IM7", "angle": 0, "thickness": 8}])", test::kMonitor));
+  material::EngineeringConstants bad{171420, 9080, 9080, 7170, 7170,
+                                     3500,   0.32, 0.32, 0.30};  // T300/5208-like
+  const auto springs =
+      material::spring_constants(material::stiffness_matrix(bad), 0.5, material::Closure::tensor);
   REQUIRE(springs.k[1] < 0);
   CHECK(!material::stability_violation(springs, bad).empty());
   CHECK(material::stability_violation(springs, bad).find("G23 > G12/2") != std::string::npos);
@@ -178,7 +194,8 @@ TEST_CASE("a ply with k3 < 0 has a negative-energy checkerboard mode (why the st
   }
   CHECK(energy_at(m, u) < 0);
   // And with the real (stable) IM7 constants the same mode costs energy.
-  auto good = test::model_from(test::block_scene(8, 8, R"([{"material": "IM7", "angle": 0, "thickness": 8}])", test::kMonitor));
+  auto good = test::model_from(test::block_scene(
+      8, 8, R"([{"material": "IM7", "angle": 0, "thickness": 8}])", test::kMonitor));
   CHECK(energy_at(good, u) > 0);
 }
 
@@ -189,9 +206,11 @@ TEST_CASE("the matrix-free tangent K·p equals the directional derivative of the
     m.bonds.state[m.bonds.mate(b)] = bonds::kBroken;
   }
   const std::size_t n = m.particles.size();
-  const auto u = test::random_field(3 * n, 0.05, 5);  // finite deformation: the geometric term matters
+  const auto u =
+      test::random_field(3 * n, 0.05, 5);  // finite deformation: the geometric term matters
   const auto p = test::random_field(3 * n, 1.0, 6);
-  std::vector<double> sums(forces::kShellSumStride * n), dsums(sums.size()), Kp(3 * n), fp(3 * n), fm(3 * n);
+  std::vector<double> sums(forces::kShellSumStride * n), dsums(sums.size()), Kp(3 * n), fp(3 * n),
+      fm(3 * n);
   forces::compute_shell_sums(m.view(), u.data(), sums.data());
   forces::apply_tangent(m.view(), u.data(), sums.data(), p.data(), dsums.data(), Kp.data());
   const double h = 1e-6;

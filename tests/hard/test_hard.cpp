@@ -32,7 +32,8 @@ using nlohmann::json;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / ("lpm_hard_" + name + "_" + std::to_string(::getpid()));
+  const auto dir =
+      fs::temp_directory_path() / ("lpm_hard_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -50,20 +51,26 @@ struct Run {
   std::string out, err;
 };
 
-std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quote(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
 
 Run run(const std::string& args, const fs::path& dir) {
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(LPM_BINARY) + " " + args + " > " + quote(out) + " 2> " + quote(err);
+  const std::string cmd =
+      std::string(LPM_BINARY) + " " + args + " > " + quote(out) + " 2> " + quote(err);
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
 }
 
 /// Write `scene` as dir/name.json and run it (2 threads, output dir/name).
-Run run_scene(const json& scene, const fs::path& dir, const std::string& name, const std::string& extra = "") {
+Run run_scene(const json& scene, const fs::path& dir, const std::string& name,
+              const std::string& extra = "") {
   const auto config = dir / (name + ".json");
   std::ofstream(config) << scene.dump(1);
-  return run("--config " + quote(config) + " --output " + quote(dir / name) + " --threads 2 " + extra, dir);
+  return run(
+      "--config " + quote(config) + " --output " + quote(dir / name) + " --threads 2 " + extra,
+      dir);
 }
 
 using Columns = std::map<std::string, std::vector<double>>;
@@ -92,7 +99,8 @@ Columns read_csv(const fs::path& path) {
   return cols;
 }
 
-/// Every number in a JSON document is finite (nlohmann writes NaN/Inf as null: none allowed either).
+/// Every number in a JSON document is finite (nlohmann writes NaN/Inf as null: none allowed
+/// either).
 void check_finite(const json& j, const std::string& where) {
   if (j.is_object() || j.is_array()) {
     for (auto it = j.begin(); it != j.end(); ++it) check_finite(*it, where);
@@ -103,20 +111,22 @@ void check_finite(const json& j, const std::string& where) {
   if (j.is_number()) CHECK(std::isfinite(j.get<double>()));
 }
 
-double error_pct(double value, double exact) { return 100.0 * (value / exact - 1.0); }
+double error_pct(double value, double exact) {
+  return 100.0 * (value / exact - 1.0);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Materials (mm-N-MPa).
 
 /// The issue's extreme-contrast carbon/epoxy: k3 ≈ 0.4 % of k1.
 json contrast_material() {
-  return {{"E1", 171400}, {"E2", 9080}, {"E3", 9080}, {"G12", 5290}, {"G13", 5290}, {"G23", 2990},
-          {"nu12", 0.32}, {"nu13", 0.32}, {"nu23", 0.52}};
+  return {{"E1", 171400}, {"E2", 9080},   {"E3", 9080},   {"G12", 5290}, {"G13", 5290},
+          {"G23", 2990},  {"nu12", 0.32}, {"nu13", 0.32}, {"nu23", 0.52}};
 }
 
 json im7_material() {
-  return {{"E1", 171420}, {"E2", 9080}, {"E3", 9080}, {"G12", 5290}, {"G13", 5290}, {"G23", 3500},
-          {"nu12", 0.32}, {"nu13", 0.32}, {"nu23", 0.30}};
+  return {{"E1", 171420}, {"E2", 9080},   {"E3", 9080},   {"G12", 5290}, {"G13", 5290},
+          {"G23", 3500},  {"nu12", 0.32}, {"nu13", 0.32}, {"nu23", 0.30}};
 }
 
 lpm::material::EngineeringConstants constants_of(const json& m) {
@@ -146,33 +156,41 @@ double clt_modulus_x(const json& m, const std::vector<int>& angles) {
     A22 += a == 0 ? Q22 : Q11;
     A12 += Q12;
   }
-  return (A11 * A22 - A12 * A12) / A22 / static_cast<double>(angles.size());  // per unit ply thickness
+  return (A11 * A22 - A12 * A12) / A22 /
+         static_cast<double>(angles.size());  // per unit ply thickness
 }
 
 /// Lattice coordinate of the particle layer nearest to x (centres at (i + ½)·2R).
-double layer_centre(double x, double R) { return (std::round(x / (2 * R) - 0.5) + 0.5) * 2 * R; }
+double layer_centre(double x, double R) {
+  return (std::round(x / (2 * R) - 0.5) + 0.5) * 2 * R;
+}
 
 /// A tension coupon L × W of plies `angles`, `layers` particle layers each, both ends clamped
 /// (y, z fixed), the right end pulled by 0.1 % of L; two monitor layers at L/4 and 3L/4 give the
 /// gauge strain away from the clamps.
-json coupon(const json& material, const std::vector<int>& angles, int layers, double R, double L, double W,
-            const std::string& method = "adr") {
+json coupon(const json& material, const std::vector<int>& angles, int layers, double R, double L,
+            double W, const std::string& method = "adr") {
   json plies = json::array();
-  for (int a : angles) plies.push_back({{"material", "ply"}, {"angle", a}, {"thickness", layers * 2 * R}});
+  for (int a : angles)
+    plies.push_back({{"material", "ply"}, {"angle", a}, {"thickness", layers * 2 * R}});
   const double a = layer_centre(L / 4, R), b = layer_centre(3 * L / 4, R);
-  return {{"title", "coupon"},
-          {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", R}}},
-          {"materials", {{"ply", material}}},
-          {"laminate", {{"plies", plies}}},
-          {"specimen", {{"length", L}, {"width", W}}},
-          {"boundary",
-           {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x", "y", "z"}}},
-            {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", 0.001 * L}}}, {"fix", {"y", "z"}}},
-            {{"name", "m1"}, {"region", {{"box", {{a - R / 2, -1e6, -1e6}, {a + R / 2, 1e6, 1e6}}}}}},
-            {{"name", "m2"}, {"region", {{"box", {{b - R / 2, -1e6, -1e6}, {b + R / 2, 1e6, 1e6}}}}}}}},
-          {"solver", {{"method", method}}},
-          {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
+  return {
+      {"title", "coupon"},
+      {"units", "mm-N-MPa"},
+      {"lattice", {{"radius", R}}},
+      {"materials", {{"ply", material}}},
+      {"laminate", {{"plies", plies}}},
+      {"specimen", {{"length", L}, {"width", W}}},
+      {"boundary",
+       {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x", "y", "z"}}},
+        {{"name", "right"},
+         {"region", {{"face", "x+"}}},
+         {"displacement", {{"x", 0.001 * L}}},
+         {"fix", {"y", "z"}}},
+        {{"name", "m1"}, {"region", {{"box", {{a - R / 2, -1e6, -1e6}, {a + R / 2, 1e6, 1e6}}}}}},
+        {{"name", "m2"}, {"region", {{"box", {{b - R / 2, -1e6, -1e6}, {b + R / 2, 1e6, 1e6}}}}}}}},
+      {"solver", {{"method", method}}},
+      {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
 }
 
 struct CouponResult {
@@ -192,35 +210,40 @@ CouponResult run_coupon(const json& scene, const fs::path& dir, const std::strin
   const auto& box1 = scene["boundary"][2]["region"]["box"];
   const auto& box2 = scene["boundary"][3]["region"]["box"];
   const double gauge = box2[0][0].get<double>() - box1[0][0].get<double>();
-  const double thickness = 2 * R * static_cast<double>(scene["laminate"]["plies"].size()) *
-                           std::round(scene["laminate"]["plies"][0]["thickness"].get<double>() / (2 * R));
+  const double thickness =
+      2 * R * static_cast<double>(scene["laminate"]["plies"].size()) *
+      std::round(scene["laminate"]["plies"][0]["thickness"].get<double>() / (2 * R));
   const double area = scene["specimen"]["width"].get<double>() * thickness;
   const double eps = (h.at("m2_ux").back() - h.at("m1_ux").back()) / gauge;
-  return {h.at("right_fx").back() / area / eps, h.at("iterations").back(), h.at("residual").back(), r.err};
+  return {h.at("right_fx").back() / area / eps, h.at("iterations").back(), h.at("residual").back(),
+          r.err};
 }
 
 /// A bar of an isotropic, Cauchy (ν = 0.25: every T = 0) material that fails at 1 % stretch.
 json failing_bar(int nx, int n, const json& boundary, int increments) {
-  return {{"title", "bar"},
-          {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", 0.5}}},
-          {"materials",
-           {{"m",
-             {{"E", 1000},
-              {"nu", 0.25},
-              {"failure", {{"criterion", "stretch"}, {"fibre", 0.01}, {"transverse", 0.01}, {"shear", 0.02}}}}}}},
-          {"laminate", {{"plies", {{{"material", "m"}, {"thickness", n}}}}}},
-          {"specimen", {{"length", nx}, {"width", n}}},
-          {"boundary", boundary},
-          {"loading", {{"increments", increments}}},
-          {"failure", json::object()},
-          {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
+  return {
+      {"title", "bar"},
+      {"units", "mm-N-MPa"},
+      {"lattice", {{"radius", 0.5}}},
+      {"materials",
+       {{"m",
+         {{"E", 1000},
+          {"nu", 0.25},
+          {"failure",
+           {{"criterion", "stretch"}, {"fibre", 0.01}, {"transverse", 0.01}, {"shear", 0.02}}}}}}},
+      {"laminate", {{"plies", {{{"material", "m"}, {"thickness", n}}}}}},
+      {"specimen", {{"length", nx}, {"width", n}}},
+      {"boundary", boundary},
+      {"loading", {{"increments", increments}}},
+      {"failure", json::object()},
+      {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
 }
 
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("hard 1: extreme contrast (k3 < 0.5 % of k1) converges and the coupon modulus matches CLT") {
+TEST_CASE(
+    "hard 1: extreme contrast (k3 < 0.5 % of k1) converges and the coupon modulus matches CLT") {
   const auto dir = scratch("contrast");
   const json mat = contrast_material();
   const double R = 0.03125;  // 2 layers per ply, 4 plies: 0.5 mm thick
@@ -234,8 +257,9 @@ TEST_CASE("hard 1: extreme contrast (k3 < 0.5 % of k1) converges and the coupon 
     CHECK(k[2] == doctest::Approx(k[1]));  // transversely isotropic: k5 = k3
   }
   // Tolerances are measured: the lattice's free surfaces are softer than the continuum, by
-  // −1.44 % ([0/90]s) and −0.49 % ([0]4) on this 8-particle-wide strip (tests/app/test_verification.cpp
-  // finds −0.81 % for a 40-particle-wide [0/90]s coupon; the error falls with the width).
+  // −1.44 % ([0/90]s) and −0.49 % ([0]4) on this 8-particle-wide strip
+  // (tests/app/test_verification.cpp finds −0.81 % for a 40-particle-wide [0/90]s coupon; the error
+  // falls with the width).
   struct Case {
     const char* name;
     std::vector<int> angles;
@@ -249,8 +273,9 @@ TEST_CASE("hard 1: extreme contrast (k3 < 0.5 % of k1) converges and the coupon 
     const auto result = run_coupon(coupon(mat, c.angles, 2, R, 3.0625, 0.5, c.method), dir, c.name);
     const double exact = clt_modulus_x(mat, c.angles);
     const double err = error_pct(result.modulus, exact);
-    MESSAGE(std::string(c.name) << ": E = " << result.modulus << " MPa, CLT " << exact << " MPa, error " << err << " %, "
-                   << result.iterations << " iterations, residual " << result.residual);
+    MESSAGE(std::string(c.name) << ": E = " << result.modulus << " MPa, CLT " << exact
+                                << " MPa, error " << err << " %, " << result.iterations
+                                << " iterations, residual " << result.residual);
     CHECK(result.residual <= 1e-6);
     CHECK(err > c.lo);
     CHECK(err < c.hi);
@@ -274,7 +299,8 @@ json near_limit_material(double margin) {
 }
 }  // namespace
 
-TEST_CASE("hard 2: near the stability limit, +1 % runs and converges, -1 % is refused with exit 2") {
+TEST_CASE(
+    "hard 2: near the stability limit, +1 % runs and converges, -1 % is refused with exit 2") {
   const auto dir = scratch("limit");
   for (double margin : {0.01, -0.01}) {
     const json mat = near_limit_material(margin);
@@ -289,13 +315,16 @@ TEST_CASE("hard 2: near the stability limit, +1 % runs and converges, -1 % is re
     const json mat = near_limit_material(0.01);
     const auto model = lpm::test::model_from(coupon(mat, {0, 90, 90, 0}, 1, R, 2.125, 0.5).dump());
     const auto& k = model.plies[0].springs.k;
-    MESSAGE("+1 %: k3/k1 = " << k[1] / k[0] << ", margin " << lpm::material::stability_margin(model.plies[0].springs));
+    MESSAGE("+1 %: k3/k1 = " << k[1] / k[0] << ", margin "
+                             << lpm::material::stability_margin(model.plies[0].springs));
     CHECK(k[1] > 0);
     CHECK(k[1] < 5e-4 * k[0]);
     // The in-plane modulus does not depend on nu23/G23 (CLT): the near-critical ply gives the
     // same coupon modulus as the standard IM7 ply, to the lattice error of hard 1.
-    const auto near = run_coupon(coupon(mat, {0, 90, 90, 0}, 2, R, 3.125, 1.0), dir, "near_tension");
-    const auto standard = run_coupon(coupon(im7_material(), {0, 90, 90, 0}, 2, R, 3.125, 1.0), dir, "im7_tension");
+    const auto near =
+        run_coupon(coupon(mat, {0, 90, 90, 0}, 2, R, 3.125, 1.0), dir, "near_tension");
+    const auto standard =
+        run_coupon(coupon(im7_material(), {0, 90, 90, 0}, 2, R, 3.125, 1.0), dir, "im7_tension");
     const double exact = clt_modulus_x(mat, {0, 90, 90, 0});
     MESSAGE("+1 %: E = " << near.modulus << " (" << error_pct(near.modulus, exact) << " % vs CLT), "
                          << near.iterations << " iterations; IM7 E = " << standard.modulus << ", "
@@ -339,13 +368,15 @@ TEST_CASE("hard 2: near the stability limit, +1 % runs and converges, -1 % is re
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("hard 3: one particle layer per ply runs, warns that accuracy needs 4 layers, and stays sane") {
+TEST_CASE(
+    "hard 3: one particle layer per ply runs, warns that accuracy needs 4 layers, and stays sane") {
   const auto dir = scratch("thin");
   const double R = 0.0625;
   const json mat = contrast_material();
   auto check_warnings = [](const std::string& err, int plies) {
     for (int p = 0; p < plies; ++p) {
-      const std::string w = "warning: laminate.plies[" + std::to_string(p) + "].thickness: only 1 particle layer(s)";
+      const std::string w =
+          "warning: laminate.plies[" + std::to_string(p) + "].thickness: only 1 particle layer(s)";
       CHECK(err.find(w) != std::string::npos);
     }
     CHECK(err.find(">= 4 layers per ply") != std::string::npos);
@@ -355,7 +386,8 @@ TEST_CASE("hard 3: one particle layer per ply runs, warns that accuracy needs 4 
     const auto result = run_coupon(coupon(mat, {0, 90, 90, 0}, 1, R, 4.125, 1.0), dir, "tension");
     check_warnings(result.err, 4);
     const double err = error_pct(result.modulus, clt_modulus_x(mat, {0, 90, 90, 0}));
-    MESSAGE("1 layer/ply tension: error vs CLT " << err << " %, " << result.iterations << " iterations");
+    MESSAGE("1 layer/ply tension: error vs CLT " << err << " %, " << result.iterations
+                                                 << " iterations");
     CHECK(err > -2.5);
     CHECK(err < -0.5);
   }
@@ -374,24 +406,28 @@ TEST_CASE("hard 3: one particle layer per ply runs, warns that accuracy needs 4 
     const auto h = read_csv(dir / "cantilever" / "history.csv");
     CHECK(h.at("residual").back() <= 1e-6);
     const double t = 2 * R, hh = 4 * t, b = 0.5, span = 4.0 - 2 * R;  // clamp layer to load layer
-    const double E1 = mat["E1"], E2 = mat["E2"], nu12 = mat["nu12"], G13 = mat["G13"], G23 = mat["G23"];
+    const double E1 = mat["E1"], E2 = mat["E2"], nu12 = mat["nu12"], G13 = mat["G13"],
+                 G23 = mat["G23"];
     const double d = 1 - nu12 * nu12 * E2 / E1, Q11 = E1 / d, Q22 = E2 / d, Q12 = nu12 * E2 / d;
     auto z3 = [](double z0, double z1) { return (z1 * z1 * z1 - z0 * z0 * z0) / 3; };
     const double outer = 2 * z3(hh / 2 - t, hh / 2), inner = 2 * z3(0, hh / 2 - t);
-    const double D11 = Q11 * outer + Q22 * inner, D22 = Q22 * outer + Q11 * inner, D12 = Q12 * (outer + inner);
+    const double D11 = Q11 * outer + Q22 * inner, D22 = Q22 * outer + Q11 * inner,
+                 D12 = Q12 * (outer + inner);
     const double bending = b * (D11 - D12 * D12 / D22);
     const double shear = 5.0 / 6.0 * 0.5 * (G13 + G23) * b * hh;
     const double exact = -0.1 * (span * span * span / (3 * bending) + span / shear);
     const double err = error_pct(h.at("tip_uz").back(), exact);
-    MESSAGE("1 layer/ply cantilever: tip " << h.at("tip_uz").back() << " vs Timoshenko " << exact << " (" << err
-                                           << " %), " << h.at("iterations").back() << " iterations");
+    MESSAGE("1 layer/ply cantilever: tip " << h.at("tip_uz").back() << " vs Timoshenko " << exact
+                                           << " (" << err << " %), " << h.at("iterations").back()
+                                           << " iterations");
     CHECK(std::abs(err) < 15);
   }
   // A laminate that is a single particle layer (one ply of one layer): in-plane tension runs.
   {
     json scene = coupon(mat, {0}, 1, R, 2.0, 0.5);
-    scene["boundary"] = {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x", "y", "z"}}},
-                         {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", 0.002}}}}};
+    scene["boundary"] = {
+        {{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x", "y", "z"}}},
+        {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", 0.002}}}}};
     const auto r = run_scene(scene, dir, "sheet");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
@@ -409,10 +445,11 @@ namespace {
 /// y-/z- faces rollers; `confined` also fixes the normal component on the y+ and z+ faces
 /// (uniaxial strain), otherwise those faces are free (uniaxial stress). Profiles: the mid plane.
 json block(int n, double nu, bool confined) {
-  json b = {{{"name", "xm"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
-            {{"name", "xp"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", -0.001 * (n - 1)}}}},
-            {{"name", "ym"}, {"region", {{"face", "y-"}}}, {"fix", {"y"}}},
-            {{"name", "zm"}, {"region", {{"face", "z-"}}}, {"fix", {"z"}}}};
+  json b = {
+      {{"name", "xm"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
+      {{"name", "xp"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", -0.001 * (n - 1)}}}},
+      {{"name", "ym"}, {"region", {{"face", "y-"}}}, {"fix", {"y"}}},
+      {{"name", "zm"}, {"region", {{"face", "z-"}}}, {"fix", {"z"}}}};
   if (confined) {
     b.push_back({{"name", "yp"}, {"region", {{"face", "y+"}}}, {"fix", {"y"}}});
     b.push_back({{"name", "zp"}, {"region", {{"face", "z+"}}}, {"fix", {"z"}}});
@@ -433,7 +470,8 @@ json block(int n, double nu, bool confined) {
 }
 }  // namespace
 
-TEST_CASE("hard 4: isotropic nu = 0.49 is accepted and converges, checked against exact elasticity") {
+TEST_CASE(
+    "hard 4: isotropic nu = 0.49 is accepted and converges, checked against exact elasticity") {
   // Finding: the engine accepts nu = 0.49 (nonlocal T = 2.7 k) and ADR converges quickly. The
   // answer carries a boundary layer that decays as 2R/L: in uniaxial strain (σxx = C11 ε,
   // C11 = 17.1 E) the interior stress is −18.0 % (n = 8) and −9.1 % (n = 16) off, i.e.
@@ -462,14 +500,16 @@ TEST_CASE("hard 4: isotropic nu = 0.49 is accepted and converges, checked agains
     }
     REQUIRE(count > 0);
     interior_err[s] = error_pct(sum / count, C11 * eps);
-    MESSAGE("uniaxial strain n = " << n << ": interior sxx " << sum / count << " vs C11 eps " << C11 * eps << " ("
-                                   << interior_err[s] << " %), " << h.at("iterations").back() << " iterations");
+    MESSAGE("uniaxial strain n = " << n << ": interior sxx " << sum / count << " vs C11 eps "
+                                   << C11 * eps << " (" << interior_err[s] << " %), "
+                                   << h.at("iterations").back() << " iterations");
   }
   CHECK(interior_err[0] > -20.0);
   CHECK(interior_err[0] < -16.0);
   CHECK(interior_err[1] > -10.5);
   CHECK(interior_err[1] < -8.0);
-  CHECK(std::abs(2 * interior_err[1] - interior_err[0]) < 1.0);  // first order in 2R/L towards exact
+  CHECK(std::abs(2 * interior_err[1] - interior_err[0]) <
+        1.0);  // first order in 2R/L towards exact
 
   // Uniaxial stress (lateral faces free): E and nu from the reaction and the free-face motion.
   // Measured +4.6 % (E) and 0.481 (nu) at n = 8: near incompressibility the lattice is slightly
@@ -483,8 +523,9 @@ TEST_CASE("hard 4: isotropic nu = 0.49 is accepted and converges, checked agains
     CHECK(h.at("residual").back() <= 1e-6);
     const double E_eff = h.at("xp_fx").back() / (n * n) / eps;
     const double nu_eff = h.at("yp_uy").back() / (n - 1) / -eps;
-    MESSAGE("uniaxial stress n = 8: E " << E_eff << " (" << error_pct(E_eff, E) << " %), nu " << nu_eff << ", "
-                                        << h.at("iterations").back() << " iterations");
+    MESSAGE("uniaxial stress n = 8: E " << E_eff << " (" << error_pct(E_eff, E) << " %), nu "
+                                        << nu_eff << ", " << h.at("iterations").back()
+                                        << " iterations");
     CHECK(std::abs(error_pct(E_eff, E)) < 6.0);
     CHECK(nu_eff == doctest::Approx(nu).epsilon(0.03));
   }
@@ -500,10 +541,13 @@ json clamped_bar_boundary(const json& right_load) {
 }
 }  // namespace
 
-TEST_CASE("hard 5: one increment ten times the failure strain is cut back automatically and completes") {
+TEST_CASE(
+    "hard 5: one increment ten times the failure strain is cut back automatically and completes") {
   const auto dir = scratch("bigstep");
-  // 12 × 2 × 2 bar, clamped; the bar fails at ~1.1 % nominal strain, the single increment asks 10 %.
-  const json scene = failing_bar(12, 2, clamped_bar_boundary({{"displacement", {{"x", 1.1}}}, {"fix", {"y", "z"}}}), 1);
+  // 12 × 2 × 2 bar, clamped; the bar fails at ~1.1 % nominal strain, the single increment asks 10
+  // %.
+  const json scene = failing_bar(
+      12, 2, clamped_bar_boundary({{"displacement", {{"x", 1.1}}}, {"fix", {"y", "z"}}}), 1);
   const auto r = run_scene(scene, dir, "run");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
@@ -553,10 +597,11 @@ TEST_CASE("hard 6: avalanche, a uniform bar whose bonds all reach the threshold 
   // uniaxial stress, no scatter, so every axial bond reaches its critical stretch at (nearly)
   // the same load. Expected: one complete section (4 × 4 axial bonds and their diagonals) breaks
   // in a cascade at that single load; nothing else breaks; the load drops to zero.
-  json boundary = {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
-                   {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", 0.22}}}},
-                   {{"name", "ym"}, {"region", {{"face", "y-"}}}, {"fix", {"y"}}},
-                   {{"name", "zm"}, {"region", {{"face", "z-"}}}, {"fix", {"z"}}}};
+  json boundary = {
+      {{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
+      {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", 0.22}}}},
+      {{"name", "ym"}, {"region", {{"face", "y-"}}}, {"fix", {"y"}}},
+      {{"name", "zm"}, {"region", {{"face", "z-"}}}, {"fix", {"z"}}}};
   const auto r = run_scene(failing_bar(12, 4, boundary, 10), dir, "run", "--quiet");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
@@ -574,13 +619,14 @@ TEST_CASE("hard 6: avalanche, a uniform bar whose bonds all reach the threshold 
     if (h.at("load_factor")[i] != cascade_load) ++elsewhere;
     most = std::max(most, in_row[i]);
   }
-  MESSAGE("cascade: " << breaking.size() << " rows at load factor " << cascade_load << " (" << elsewhere
-                      << " breaking rows elsewhere), up to " << most << " bonds in one row, "
-                      << h.at("broken_bonds").back() << " bonds (" << h.at("broken_fibre").back() << " axial) in all");
+  MESSAGE("cascade: " << breaking.size() << " rows at load factor " << cascade_load << " ("
+                      << elsewhere << " breaking rows elsewhere), up to " << most
+                      << " bonds in one row, " << h.at("broken_bonds").back() << " bonds ("
+                      << h.at("broken_fibre").back() << " axial) in all");
   CHECK(elsewhere == 0);  // everything breaks at the one load, in one increment
   // At least the 4 × 4 axial bonds of one section break, and the damage stays localised
-  // (measured with the cleave rule committed in 3e8ba93: exactly one section, 16 axial bonds + the 48
-  // diagonals of its crack face, in 10 rows of 5-10 bonds).
+  // (measured with the cleave rule committed in 3e8ba93: exactly one section, 16 axial bonds + the
+  // 48 diagonals of its crack face, in 10 rows of 5-10 bonds).
   CHECK(h.at("broken_fibre")[last] >= 16);
   CHECK(h.at("broken_fibre").back() <= 32);
   // The bar is separated by the cascade: no load left, then or at the end.
@@ -599,7 +645,9 @@ TEST_CASE("hard 6: avalanche, a uniform bar whose bonds all reach the threshold 
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("hard 7: a piece that detaches under force control is frozen: no NaN, residual without it, completes") {
+TEST_CASE(
+    "hard 7: a piece that detaches under force control is frozen: no NaN, residual without it, "
+    "completes") {
   // 12 × 2 × 2 bar clamped at x-, pulled by a force on x+ beyond its strength: once a section
   // breaks, the loaded end is a loose fragment carrying the applied force. It must be frozen
   // (zero mass, out of the residual), neither accelerate (NaN, no convergence) nor drift, nor
@@ -619,8 +667,9 @@ TEST_CASE("hard 7: a piece that detaches under force control is frozen: no NaN, 
   std::size_t first = 0;
   while (first < broken.size() && broken[first] == 0) ++first;
   REQUIRE(first < broken.size());
-  MESSAGE("first break at row " << first << ", load factor " << h.at("load_factor")[first] << "; bonds broken in all "
-                                << broken.back() << " (fibre " << h.at("broken_fibre").back() << ")");
+  MESSAGE("first break at row " << first << ", load factor " << h.at("load_factor")[first]
+                                << "; bonds broken in all " << broken.back() << " (fibre "
+                                << h.at("broken_fibre").back() << ")");
   for (double res : h.at("residual")) CHECK(res <= 1e-6);
   // After the break the support carries nothing: the force acts on the frozen fragment only.
   for (std::size_t i = first; i < broken.size(); ++i) CHECK(std::abs(h.at("left_fx")[i]) < 1e-4);
@@ -644,7 +693,8 @@ TEST_CASE("hard 7: a piece that detaches under force control is frozen: no NaN, 
   options.quiet = true;
   lpm::app::Simulation sim(model, options);
   sim.run();
-  const auto detached = lpm::failure::detached_particles(model.bonds, model.boundary, model.particles.size());
+  const auto detached =
+      lpm::failure::detached_particles(model.bonds, model.boundary, model.particles.size());
   std::size_t loose = 0;
   for (std::size_t i = 0; i < detached.size(); ++i) {
     if (!detached[i]) continue;
@@ -659,7 +709,9 @@ TEST_CASE("hard 7: a piece that detaches under force control is frozen: no NaN, 
 }
 
 // ---------------------------------------------------------------------------------------------
-TEST_CASE("hard 8: divergence (non-finite forces) exits 1 naming the increment, the last good state checkpointed") {
+TEST_CASE(
+    "hard 8: divergence (non-finite forces) exits 1 naming the increment, the last good state "
+    "checkpointed") {
   // A legitimate scene that reaches a singular configuration: a 6-particle bar between a fixed
   // 'stop' layer (x = 4.5, x fixed) and the x+ layer, which is pushed by −2 in 4 increments. At
   // increment 2 the x+ layer lands on the stop layer: bonds of zero length, forces 0/0 = NaN at
@@ -673,8 +725,13 @@ TEST_CASE("hard 8: divergence (non-finite forces) exits 1 naming the increment, 
                 {"specimen", {{"length", 6}, {"width", 2}}},
                 {"boundary",
                  {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x", "y", "z"}}},
-                  {{"name", "stop"}, {"region", {{"box", {{4.4, -1, -1}, {4.6, 9, 9}}}}}, {"fix", {"x", "y", "z"}}},
-                  {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", -2}}}, {"fix", {"y", "z"}}}}},
+                  {{"name", "stop"},
+                   {"region", {{"box", {{4.4, -1, -1}, {4.6, 9, 9}}}}},
+                   {"fix", {"x", "y", "z"}}},
+                  {{"name", "right"},
+                   {"region", {{"face", "x+"}}},
+                   {"displacement", {{"x", -2}}},
+                   {"fix", {"y", "z"}}}}},
                 {"loading", {{"increments", 4}}},
                 {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
   const auto config = dir / "crush.json";
@@ -700,12 +757,13 @@ TEST_CASE("hard 8: divergence (non-finite forces) exits 1 naming the increment, 
   CHECK(h.at("increment").size() == 1);
   // The checkpoint belongs to the scene and a restart from it is accepted: it resumes at
   // increment 2 and stops there again, the same way.
-  const auto v = run("--config " + quote(config) + " --validate --restart " + quote(out / "checkpoint.h5"), dir);
+  const auto v = run(
+      "--config " + quote(config) + " --validate --restart " + quote(out / "checkpoint.h5"), dir);
   INFO(v.out);
   CHECK(v.exit_code == 0);
   CHECK(v.out.find("belongs to this scene (1 of 4 increments done") != std::string::npos);
-  const auto again = run("--config " + quote(config) + " --output " + quote(dir / "again") + " --restart " +
-                             quote(out / "checkpoint.h5"),
+  const auto again = run("--config " + quote(config) + " --output " + quote(dir / "again") +
+                             " --restart " + quote(out / "checkpoint.h5"),
                          dir);
   INFO(again.err);
   CHECK(again.exit_code == 1);
@@ -714,11 +772,14 @@ TEST_CASE("hard 8: divergence (non-finite forces) exits 1 naming the increment, 
   fs::remove_all(dir);
 }
 
-TEST_CASE("hard 8: growing residual (explicit step made unstable) is detected within a bounded number of iterations") {
+TEST_CASE(
+    "hard 8: growing residual (explicit step made unstable) is detected within a bounded number of "
+    "iterations") {
   // Library: masses computed for the true stiffness, then every spring made 100× stiffer, so the
   // explicit step is 10× beyond its stability limit (λmax(M⁻¹K) ≈ 400 > 4). ADR must stop with
   // RunError ("residual grew") after a bounded number of iterations, not run to max_iterations.
-  const json scene = failing_bar(12, 2, clamped_bar_boundary({{"displacement", {{"x", 0.01}}}, {"fix", {"y", "z"}}}), 2);
+  const json scene = failing_bar(
+      12, 2, clamped_bar_boundary({{"displacement", {{"x", 0.01}}}, {"fix", {"y", "z"}}}), 2);
   json elastic = scene;
   elastic.erase("failure");
   auto model = lpm::test::model_from(elastic.dump());

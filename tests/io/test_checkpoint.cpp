@@ -9,9 +9,9 @@
 
 #include <atomic>
 #include <cmath>
-#include <functional>
 #include <csignal>
 #include <fstream>
+#include <functional>
 #include <limits>
 
 #include "lpm/app/simulation.hpp"
@@ -94,9 +94,10 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 bool same_row(const lpm::io::HistoryRow& a, const lpm::io::HistoryRow& b, bool with_wall) {
-  return a.increment == b.increment && a.load_factor == b.load_factor && a.group_values == b.group_values &&
-         a.strain_energy == b.strain_energy && a.broken_bonds == b.broken_bonds &&
-         a.bonds_broken_in_row == b.bonds_broken_in_row && a.iterations == b.iterations && a.residual == b.residual &&
+  return a.increment == b.increment && a.load_factor == b.load_factor &&
+         a.group_values == b.group_values && a.strain_energy == b.strain_energy &&
+         a.broken_bonds == b.broken_bonds && a.bonds_broken_in_row == b.bonds_broken_in_row &&
+         a.iterations == b.iterations && a.residual == b.residual &&
          a.external_work == b.external_work && a.released_energy == b.released_energy &&
          a.relaxation_loss == b.relaxation_loss && a.broken_by_group == b.broken_by_group &&
          (!with_wall || a.wall_seconds == b.wall_seconds);
@@ -104,7 +105,8 @@ bool same_row(const lpm::io::HistoryRow& a, const lpm::io::HistoryRow& b, bool w
 
 }  // namespace
 
-TEST_CASE("checkpoint: every RunState field, the bond states and the VTK entries round-trip exactly") {
+TEST_CASE(
+    "checkpoint: every RunState field, the bond states and the VTK entries round-trip exactly") {
   TempDir dir;
   const auto text = notched_coupon();
   const auto model = build(text);
@@ -142,7 +144,8 @@ TEST_CASE("checkpoint: every RunState field, the bond states and the VTK entries
   }
   std::vector<std::uint8_t> bonds(model.bonds.num_bond_ends(), 0);
   for (std::size_t b = 0; b < bonds.size(); b += 5) bonds[b] = 1;
-  const std::vector<lpm::io::VtkSeries::Entry> vtk{{1, "snapshot_000001.vtu"}, {3, "snapshot_000003.vtu"}};
+  const std::vector<lpm::io::VtkSeries::Entry> vtk{{1, "snapshot_000001.vtu"},
+                                                   {3, "snapshot_000003.vtu"}};
   const auto path = dir.path / "checkpoint.h5";
   const auto stats = lpm::io::write_checkpoint(path, id, s, 12.25, bonds, vtk);
   CHECK(stats.bytes == fs::file_size(path));
@@ -169,14 +172,17 @@ TEST_CASE("checkpoint: every RunState field, the bond states and the VTK entries
   CHECK(c.state.displacement == s.displacement);
   CHECK(c.state.displacement_before == s.displacement_before);
   REQUIRE(c.state.history.size() == s.history.size());
-  for (std::size_t r = 0; r < s.history.size(); ++r) CHECK(same_row(c.state.history[r], s.history[r], true));
+  for (std::size_t r = 0; r < s.history.size(); ++r)
+    CHECK(same_row(c.state.history[r], s.history[r], true));
   CHECK(std::signbit(c.state.history[0].external_work));
   CHECK(c.bond_state == bonds);
   CHECK(c.vtk_entries == vtk);
   CHECK_NOTHROW(lpm::io::check_compatible(c, id, path));
 }
 
-TEST_CASE("checkpoint: the model identity ignores title, output.* and solver.max_iterations, nothing else") {
+TEST_CASE(
+    "checkpoint: the model identity ignores title, output.* and solver.max_iterations, nothing "
+    "else") {
   const auto base = lpm::io::model_defining_json(notched_coupon(), "a.json");
   // Comments, key order, number spelling and the ignored keys do not matter.
   const std::string same = R"({ // a comment
@@ -191,7 +197,9 @@ TEST_CASE("checkpoint: the model identity ignores title, output.* and solver.max
   CHECK_THROWS_AS(lpm::io::model_defining_json("{ nope", "c.json"), lpm::InputError);
 }
 
-TEST_CASE("checkpoint: a foreign scene, an edited model or another version is refused with a message saying which") {
+TEST_CASE(
+    "checkpoint: a foreign scene, an edited model or another version is refused with a message "
+    "saying which") {
   TempDir dir;
   const auto text = notched_coupon();
   const auto model = build(text);
@@ -208,12 +216,15 @@ TEST_CASE("checkpoint: a foreign scene, an edited model or another version is re
   CHECK_NOTHROW(lpm::io::check_compatible(c, identity_of(build(relaxed), relaxed), path));
 
   const auto edited = notched_coupon("9000");
-  auto msg = error_of([&] { lpm::io::check_compatible(c, identity_of(build(edited), edited), path); });
+  auto msg =
+      error_of([&] { lpm::io::check_compatible(c, identity_of(build(edited), edited), path); });
   CHECK(msg.find("model was edited") != std::string::npos);
   CHECK(msg.find("materials.IM7.E2 changed from 9080 to 9000") != std::string::npos);
 
   const auto foreign = foreign_scene();
-  msg = error_of([&] { lpm::io::check_compatible(c, identity_of(build(foreign, "other.json"), foreign), path); });
+  msg = error_of([&] {
+    lpm::io::check_compatible(c, identity_of(build(foreign, "other.json"), foreign), path);
+  });
   CHECK(msg.find("different scene") != std::string::npos);
   CHECK(msg.find("'notched cross-ply coupon'") != std::string::npos);
 
@@ -260,7 +271,9 @@ TEST_CASE("checkpoint: inconsistent bond states and damaged files are refused") 
   CHECK(msg.find("does not exist") != std::string::npos);
 }
 
-TEST_CASE("checkpoint: in process, a run stopped after increment 4 (bonds broken) and resumed ends bitwise identical") {
+TEST_CASE(
+    "checkpoint: in process, a run stopped after increment 4 (bonds broken) and resumed ends "
+    "bitwise identical") {
   TempDir dir;
   const auto text = notched_coupon();
 
@@ -286,7 +299,8 @@ TEST_CASE("checkpoint: in process, a run stopped after increment 4 (bonds broken
   REQUIRE(a_summary.stopped_by_signal == SIGTERM);
   REQUIRE(a.state().increment == 5);
   const auto path = dir.path / "checkpoint.h5";
-  lpm::io::write_checkpoint(path, identity_of(a_model, text), a.state(), a.elapsed(), a_model.bonds.state, {});
+  lpm::io::write_checkpoint(path, identity_of(a_model, text), a.state(), a.elapsed(),
+                            a_model.bonds.state, {});
 
   // Resumed in a fresh model and simulation.
   auto b_model = build(text);
@@ -303,7 +317,8 @@ TEST_CASE("checkpoint: in process, a run stopped after increment 4 (bonds broken
   const auto& r = ref.state();
   const auto& s = b.state();
   REQUIRE(r.history.size() == s.history.size());
-  for (std::size_t k = 0; k < r.history.size(); ++k) CHECK(same_row(r.history[k], s.history[k], false));
+  for (std::size_t k = 0; k < r.history.size(); ++k)
+    CHECK(same_row(r.history[k], s.history[k], false));
   CHECK(r.displacement == s.displacement);
   CHECK(r.displacement_before == s.displacement_before);
   CHECK(ref_model.bonds.state == b_model.bonds.state);

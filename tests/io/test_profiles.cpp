@@ -8,22 +8,24 @@
 
 #include <unistd.h>
 
+#include "../support/scenes.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/forces/forces.hpp"
 #include "lpm/io/profiles.hpp"
-#include "../support/scenes.hpp"
 
 using namespace lpm;
 
 namespace {
 
 // 6 x 4 x 4 block (spacing 1), [0/90] plies two layers each.
-std::string scene_with_profiles(const std::string& profiles, const std::string& extra_specimen = "") {
+std::string scene_with_profiles(const std::string& profiles,
+                                const std::string& extra_specimen = "") {
   auto json = test::block_scene(6, 4, R"([{"material": "IM7", "angle": 0, "thickness": 2},
                                           {"material": "IM7", "angle": 90, "thickness": 2}])",
                                 std::string(test::kMonitor), std::string("{") + test::kIM7 + "}",
                                 R"(, "output": {"vtk_every": 0, "profiles": )" + profiles + "}");
-  if (!extra_specimen.empty()) json.replace(json.find("\"width\": 4"), 10, "\"width\": 4" + extra_specimen);
+  if (!extra_specimen.empty())
+    json.replace(json.find("\"width\": 4"), 10, "\"width\": 4" + extra_specimen);
   return json;
 }
 
@@ -54,10 +56,11 @@ std::vector<std::vector<double>> rows_of(const std::string& csv) {
 }  // namespace
 
 TEST_CASE("profiles parse: lines and planes, with their axes and coordinates") {
-  const auto s = io::parse_scene(scene_with_profiles(R"([{"name": "centre", "line": {"axis": "z", "at": [3.1, 2.0]}},
+  const auto s = io::parse_scene(
+      scene_with_profiles(R"([{"name": "centre", "line": {"axis": "z", "at": [3.1, 2.0]}},
       {"name": "span.x", "line": {"axis": "x", "at": [1.5, 3.5]}},
       {"name": "net-section", "plane": {"normal": "x", "at": 3}}])"),
-                                 "p.json");
+      "p.json");
   REQUIRE(s.output.profiles.size() == 3);
   CHECK(s.output.profiles[0].kind == io::ProfileSpec::Kind::line);
   CHECK(s.output.profiles[0].axis == 2);
@@ -71,36 +74,53 @@ TEST_CASE("profiles parse: lines and planes, with their axes and coordinates") {
 TEST_CASE("profiles: strict input with clear messages") {
   auto err = [](const std::string& p) { return error_of(scene_with_profiles(p)); };
   CHECK(err(R"([{"name": "a", "line": {"axis": "w", "at": [1, 1]}}])")
-            .find("output.profiles[0].line.axis: expected one of \"x\", \"y\", \"z\"") != std::string::npos);
+            .find("output.profiles[0].line.axis: expected one of \"x\", \"y\", \"z\"") !=
+        std::string::npos);
   CHECK(err(R"([{"name": "a", "line": {"axis": "z"}}])")
-            .find("output.profiles[0].line.at: expected the line's other two coordinates [x, y]") != std::string::npos);
-  CHECK(err(R"([{"name": "a", "line": {"axis": "y", "at": [1, 2, 3]}}])")
-            .find("line.at: expected an array of 2 numbers, the line's other two coordinates [x, z]") != std::string::npos);
+            .find("output.profiles[0].line.at: expected the line's other two coordinates [x, y]") !=
+        std::string::npos);
+  CHECK(
+      err(R"([{"name": "a", "line": {"axis": "y", "at": [1, 2, 3]}}])")
+          .find(
+              "line.at: expected an array of 2 numbers, the line's other two coordinates [x, z]") !=
+      std::string::npos);
   CHECK(err(R"([{"name": "a", "line": {"axis": "z", "at": [7, 1]}}])")
-            .find("output.profiles[0].line.at: x = 7 lies outside the specimen, whose x runs over [0, 6]") != std::string::npos);
+            .find("output.profiles[0].line.at: x = 7 lies outside the specimen, whose x runs over "
+                  "[0, 6]") != std::string::npos);
   CHECK(err(R"([{"name": "a", "line": {"axis": "x", "at": [1, 4.5]}}])")
-            .find("z = 4.5 lies outside the specimen, whose z runs over [0, 4]") != std::string::npos);
+            .find("z = 4.5 lies outside the specimen, whose z runs over [0, 4]") !=
+        std::string::npos);
   CHECK(err(R"([{"name": "a", "plane": {"normal": "y", "at": -1}}])")
-            .find("output.profiles[0].plane.at: y = -1 lies outside the specimen") != std::string::npos);
-  CHECK(err(R"([{"name": "a", "plane": {"normal": "y"}}])").find("output.profiles[0].plane.at: expected a number") !=
+            .find("output.profiles[0].plane.at: y = -1 lies outside the specimen") !=
         std::string::npos);
-  CHECK(err(R"([{"name": "a", "line": {"axis": "z", "at": [1, 1]}, "plane": {"normal": "x", "at": 1}}])")
-            .find("output.profiles[0]: a profile needs exactly one of \"line\" or \"plane\"") != std::string::npos);
-  CHECK(err(R"([{"name": "a"}])").find("exactly one of \"line\" or \"plane\"") != std::string::npos);
-  CHECK(err(R"([{"name": "a", "lines": {"axis": "z", "at": [1, 1]}}])").find("output.profiles[0].lines: unknown key") !=
+  CHECK(err(R"([{"name": "a", "plane": {"normal": "y"}}])")
+            .find("output.profiles[0].plane.at: expected a number") != std::string::npos);
+  CHECK(
+      err(R"([{"name": "a", "line": {"axis": "z", "at": [1, 1]}, "plane": {"normal": "x", "at": 1}}])")
+          .find("output.profiles[0]: a profile needs exactly one of \"line\" or \"plane\"") !=
+      std::string::npos);
+  CHECK(err(R"([{"name": "a"}])").find("exactly one of \"line\" or \"plane\"") !=
         std::string::npos);
+  CHECK(err(R"([{"name": "a", "lines": {"axis": "z", "at": [1, 1]}}])")
+            .find("output.profiles[0].lines: unknown key") != std::string::npos);
   CHECK(err(R"([{"name": "../x", "line": {"axis": "z", "at": [1, 1]}}])")
-            .find("output.profiles[0].name: expected a file name of letters, digits") != std::string::npos);
-  CHECK(err(R"([{"name": "", "line": {"axis": "z", "at": [1, 1]}}])").find("profiles[0].name: expected a file name") !=
+            .find("output.profiles[0].name: expected a file name of letters, digits") !=
         std::string::npos);
-  CHECK(err(R"([{"name": "a", "line": {"axis": "z", "at": [1, 1]}}, {"name": "a", "line": {"axis": "z", "at": [2, 2]}}])")
-            .find("output.profiles[1].name: expected a name not used by another profile (\"a\" is output.profiles[0] already)") !=
+  CHECK(err(R"([{"name": "", "line": {"axis": "z", "at": [1, 1]}}])")
+            .find("profiles[0].name: expected a file name") != std::string::npos);
+  CHECK(
+      err(R"([{"name": "a", "line": {"axis": "z", "at": [1, 1]}}, {"name": "a", "line": {"axis": "z", "at": [2, 2]}}])")
+          .find("output.profiles[1].name: expected a name not used by another profile (\"a\" is "
+                "output.profiles[0] already)") != std::string::npos);
+  CHECK(err(R"({"name": "a"})").find("output.profiles: expected an array of profiles") !=
         std::string::npos);
-  CHECK(err(R"({"name": "a"})").find("output.profiles: expected an array of profiles") != std::string::npos);
 }
 
-TEST_CASE("a line is the nearest lattice column, sorted along its axis; a plane the nearest lattice plane") {
-  const auto model = test::model_from(scene_with_profiles(R"([{"name": "c", "line": {"axis": "z", "at": [3.1, 2.0]}},
+TEST_CASE(
+    "a line is the nearest lattice column, sorted along its axis; a plane the nearest lattice "
+    "plane") {
+  const auto model = test::model_from(
+      scene_with_profiles(R"([{"name": "c", "line": {"axis": "z", "at": [3.1, 2.0]}},
       {"name": "x", "line": {"axis": "x", "at": [1.4, 3.9]}},
       {"name": "p", "plane": {"normal": "y", "at": 0.2}}])"));
   const auto& ps = model.particles;
@@ -128,7 +148,9 @@ TEST_CASE("a line is the nearest lattice column, sorted along its axis; a plane 
   }
 }
 
-TEST_CASE("a line through a hole keeps the particles that exist; a plane next to the hole is chosen from them") {
+TEST_CASE(
+    "a line through a hole keeps the particles that exist; a plane next to the hole is chosen from "
+    "them") {
   const auto model = test::model_from(
       scene_with_profiles(R"([{"name": "h", "line": {"axis": "x", "at": [2, 1]}}])",
                           R"(, "cutouts": [{"type": "hole", "center": [3, 2], "radius": 0.8}])"));
@@ -136,12 +158,15 @@ TEST_CASE("a line through a hole keeps the particles that exist; a plane next to
   CHECK(h.size() == 4);  // x = 2.5 and 3.5 are inside the hole (distance 0.707 < 0.8)
 }
 
-TEST_CASE("the CSV has the documented columns: positions, displacement and the bond-virial stress") {
-  const auto model = test::model_from(scene_with_profiles(R"([{"name": "c", "line": {"axis": "z", "at": [3, 2]}}])"));
+TEST_CASE(
+    "the CSV has the documented columns: positions, displacement and the bond-virial stress") {
+  const auto model = test::model_from(
+      scene_with_profiles(R"([{"name": "c", "line": {"axis": "z", "at": [3, 2]}}])"));
   // A homogeneous strain ux = e x.
   const double e = 1e-4;
   std::vector<double> u(3 * model.particles.size(), 0.0);
-  for (std::size_t p = 0; p < model.particles.size(); ++p) u[3 * p] = e * model.particles.position[3 * p];
+  for (std::size_t p = 0; p < model.particles.size(); ++p)
+    u[3 * p] = e * model.particles.position[3 * p];
   const auto files = io::format_profiles(model, u);
   REQUIRE(files.size() == 1);
   CHECK(files[0].first == "c");
@@ -153,17 +178,22 @@ TEST_CASE("the CSV has the documented columns: positions, displacement and the b
     CHECK(r[3] == doctest::Approx(e * r[0]));
     CHECK(r[4] == 0.0);
   }
-  // The stress columns are the bond virial of the same particles (THEORY §7, tested in tests/forces).
-  std::vector<double> sums(forces::kShellSumStride * model.particles.size()), stress(6 * model.particles.size());
+  // The stress columns are the bond virial of the same particles (THEORY §7, tested in
+  // tests/forces).
+  std::vector<double> sums(forces::kShellSumStride * model.particles.size()),
+      stress(6 * model.particles.size());
   forces::compute_shell_sums(model.view(), u.data(), sums.data());
-  forces::virial_stress(model.view(), u.data(), sums.data(), model.particle_volume(), stress.data());
+  forces::virial_stress(model.view(), u.data(), sums.data(), model.particle_volume(),
+                        stress.data());
   const auto c = io::select_profile(model.scene.output.profiles[0], model);
   for (std::size_t k = 0; k < c.size(); ++k) {
-    for (int s = 0; s < 6; ++s) CHECK(rows[k][6 + s] == doctest::Approx(stress[6 * c[k] + s]).epsilon(1e-10));
+    for (int s = 0; s < 6; ++s)
+      CHECK(rows[k][6 + s] == doctest::Approx(stress[6 * c[k] + s]).epsilon(1e-10));
     CHECK(rows[k][12] == (k < 2 ? 0 : 1));
   }
   // Written under <dir>/profiles/<name>.csv.
-  const auto dir = std::filesystem::temp_directory_path() / ("lpm_profiles_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("lpm_profiles_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   CHECK(io::write_profiles(dir, model, u) == 1);
   std::ifstream in(dir / "profiles" / "c.csv");

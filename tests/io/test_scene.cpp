@@ -46,22 +46,36 @@ TEST_CASE("a minimal scene parses with the documented defaults") {
   CHECK(s.groups[1].region.layers == 2);
   CHECK(s.groups[0].prescription[2] == io::Prescription::displacement);
   CHECK_FALSE(s.failure.enabled);
-  const auto mm = io::parse_scene(with(kMinimal, R"("lattice")", R"("units": "mm-N-MPa", "lattice")"), "x.json");
+  const auto mm = io::parse_scene(
+      with(kMinimal, R"("lattice")", R"("units": "mm-N-MPa", "lattice")"), "x.json");
   CHECK(mm.units == io::Units::mm_N_MPa);
 }
 
 TEST_CASE("errors name the JSON path and what was expected") {
-  CHECK(error_of(with(kMinimal, R"("radius": 0.5)", R"("radius": -1)")).find("lattice.radius: expected a positive number, got -1") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("radius": 0.5)", R"("radius": "big")")).find("lattice.radius: expected a number, got the string \"big\"") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("nu": 0.33)", R"("nu": 0.33, "nuu": 1)")).find("materials.Al.nuu: unknown key") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("face": "x-")", R"("face": "x-", "layer": 2)")).find("boundary[0].region.layer: unknown key") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("material": "Al")", R"("material": "Steel")")).find("laminate.plies[0].material: expected the name of a material defined in \"materials\" (\"Al\")") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("face": "x-")", R"("face": "left")")).find("boundary[0].region.face: expected one of \"x-\"") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("fix": ["x", "y", "z"])", R"("fix": ["x", "x"])")).find("component x is given twice") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("specimen")", R"("loading": {"increments": 0}, "specimen")")).find("loading.increments: expected an integer in [1,") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("specimen")", R"("solver": {"tolerance": -1}, "specimen")")).find("solver.tolerance: expected a positive number") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("name": "right")", R"("name": "left")")).find("boundary[1].name") != std::string::npos);
-  CHECK(error_of(with(kMinimal, R"("E": 70e9, "nu": 0.33)", R"("E": 70e9, "nu": 0.33, "E1": 3)")).find("not both") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("radius": 0.5)", R"("radius": -1)"))
+            .find("lattice.radius: expected a positive number, got -1") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("radius": 0.5)", R"("radius": "big")"))
+            .find("lattice.radius: expected a number, got the string \"big\"") !=
+        std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("nu": 0.33)", R"("nu": 0.33, "nuu": 1)"))
+            .find("materials.Al.nuu: unknown key") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("face": "x-")", R"("face": "x-", "layer": 2)"))
+            .find("boundary[0].region.layer: unknown key") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("material": "Al")", R"("material": "Steel")"))
+            .find("laminate.plies[0].material: expected the name of a material defined in "
+                  "\"materials\" (\"Al\")") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("face": "x-")", R"("face": "left")"))
+            .find("boundary[0].region.face: expected one of \"x-\"") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("fix": ["x", "y", "z"])", R"("fix": ["x", "x"])"))
+            .find("component x is given twice") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("specimen")", R"("loading": {"increments": 0}, "specimen")"))
+            .find("loading.increments: expected an integer in [1,") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("specimen")", R"("solver": {"tolerance": -1}, "specimen")"))
+            .find("solver.tolerance: expected a positive number") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("name": "right")", R"("name": "left")"))
+            .find("boundary[1].name") != std::string::npos);
+  CHECK(error_of(with(kMinimal, R"("E": 70e9, "nu": 0.33)", R"("E": 70e9, "nu": 0.33, "E1": 3)"))
+            .find("not both") != std::string::npos);
 }
 
 TEST_CASE("malformed JSON reports line and column") {

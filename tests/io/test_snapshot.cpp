@@ -11,10 +11,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "../support/scenes.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/forces/forces.hpp"
-#include "../support/scenes.hpp"
 
 namespace fs = std::filesystem;
 
@@ -26,7 +26,8 @@ struct TempDir {
   fs::path path;
   TempDir() {
     static int counter = 0;
-    path = fs::temp_directory_path() / ("lpm_test_snapshot_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    path = fs::temp_directory_path() /
+           ("lpm_test_snapshot_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
   }
@@ -36,28 +37,33 @@ struct TempDir {
   }
 };
 
-bool have_vtk_reader() { return std::system("/usr/bin/python3 -c 'import vtk' >/dev/null 2>&1") == 0; }
+bool have_vtk_reader() {
+  return std::system("/usr/bin/python3 -c 'import vtk' >/dev/null 2>&1") == 0;
+}
 
 int run_reader(const fs::path& file, const nlohmann::json& expected) {
   const fs::path expected_path = fs::path(file).concat(".expected.json");
   std::ofstream(expected_path) << expected.dump();
-  const std::string command = "/usr/bin/python3 '" + kReader.string() + "' --reader vtk '" + file.string() + "' '" +
-                              expected_path.string() + "'";
+  const std::string command = "/usr/bin/python3 '" + kReader.string() + "' --reader vtk '" +
+                              file.string() + "' '" + expected_path.string() + "'";
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// Two plies (0/90) of IM7, 8 x 4 x 4 particles, a little failure data so the damage groups mean something.
+// Two plies (0/90) of IM7, 8 x 4 x 4 particles, a little failure data so the damage groups mean
+// something.
 std::string two_ply_scene() {
-  const std::string materials = R"({"IM7": { "E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290,
+  const std::string materials =
+      R"({"IM7": { "E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290,
     "G23": 3500, "nu12": 0.32, "nu13": 0.32, "nu23": 0.30,
     "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3, "S12": 92.3}}})";
-  return lpm::test::block_scene(8, 4,
-                                R"([{"material": "IM7", "angle": 0, "thickness": 2},
+  return lpm::test::block_scene(
+      8, 4,
+      R"([{"material": "IM7", "angle": 0, "thickness": 2},
                                     {"material": "IM7", "angle": 90, "thickness": 2}])",
-                                R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x","y","z"]},
+      R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x","y","z"]},
                                     {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.05}}])",
-                                materials);
+      materials);
 }
 
 // Break every third bond (both ends), deterministically.
@@ -71,11 +77,14 @@ void break_some_bonds(lpm::app::Model& m) {
       }
 }
 
-nlohmann::json flat(const std::vector<double>& v) { return nlohmann::json(v); }
+nlohmann::json flat(const std::vector<double>& v) {
+  return nlohmann::json(v);
+}
 
 }  // namespace
 
-TEST_CASE("snapshot: damage, damage by family and broken-bond lines count the particle's own bonds") {
+TEST_CASE(
+    "snapshot: damage, damage by family and broken-bond lines count the particle's own bonds") {
   auto m = lpm::test::model_from(two_ply_scene());
   const std::size_t n = m.particles.size();
   CHECK(lpm::io::damage(m) == std::vector<double>(n, 0.0));
@@ -100,16 +109,21 @@ TEST_CASE("snapshot: damage, damage by family and broken-bond lines count the pa
       if (m.particles.ply[i] != m.particles.ply[j]) {
         g = 3;
       } else {
-        const auto f = lpm::bonds::family_in_ply(m.bonds.direction[b], m.plies[m.particles.ply[i]].angle);
-        g = f == lpm::material::Family::a1 ? 0 : (f == lpm::material::Family::a2 || f == lpm::material::Family::a3) ? 1 : 2;
+        const auto f =
+            lpm::bonds::family_in_ply(m.bonds.direction[b], m.plies[m.particles.ply[i]].angle);
+        g = f == lpm::material::Family::a1                                       ? 0
+            : (f == lpm::material::Family::a2 || f == lpm::material::Family::a3) ? 1
+                                                                                 : 2;
       }
       ++gt[g];
       gb[g] += is_broken;
       if (is_broken && j > i) ++broken_pairs;
     }
-    CHECK(d[i] == doctest::Approx(total ? static_cast<double>(broken) / total : 0.0).epsilon(1e-15));
+    CHECK(d[i] ==
+          doctest::Approx(total ? static_cast<double>(broken) / total : 0.0).epsilon(1e-15));
     for (int g = 0; g < 4; ++g)
-      CHECK(fam[g * n + i] == doctest::Approx(gt[g] ? static_cast<double>(gb[g]) / gt[g] : 0.0).epsilon(1e-15));
+      CHECK(fam[g * n + i] ==
+            doctest::Approx(gt[g] ? static_cast<double>(gb[g]) / gt[g] : 0.0).epsilon(1e-15));
     some_interface = some_interface || gb[3] > 0;
   }
   CHECK(some_interface);
@@ -117,7 +131,9 @@ TEST_CASE("snapshot: damage, damage by family and broken-bond lines count the pa
   for (std::size_t k = 0; k < lines.size(); k += 2) CHECK(lines[k] < lines[k + 1]);
 }
 
-TEST_CASE("snapshot: stress is the bond virial in VTK's component order, with or without given shell sums") {
+TEST_CASE(
+    "snapshot: stress is the bond virial in VTK's component order, with or without given shell "
+    "sums") {
   auto m = lpm::test::model_from(two_ply_scene());
   break_some_bonds(m);
   const std::size_t n = m.particles.size();
@@ -150,7 +166,8 @@ TEST_CASE("snapshot: after a run the relaxation's shell sums are those of the co
   lpm::app::Simulation sim(m, options);
   std::vector<double> from_relaxation, recomputed;
   sim.on_increment = [&](const lpm::app::Simulation& s, bool) {
-    from_relaxation = lpm::io::stress_vtk_order(m, s.state().displacement, s.relaxation().shell_sums().data());
+    from_relaxation =
+        lpm::io::stress_vtk_order(m, s.state().displacement, s.relaxation().shell_sums().data());
     recomputed = lpm::io::stress_vtk_order(m, s.state().displacement, nullptr);
   };
   sim.run();
@@ -158,7 +175,9 @@ TEST_CASE("snapshot: after a run the relaxation's shell sums are those of the co
   CHECK(from_relaxation == recomputed);
 }
 
-TEST_CASE("snapshot: only the asked-for fields are written, and an independent reader sees the engine's values") {
+TEST_CASE(
+    "snapshot: only the asked-for fields are written, and an independent reader sees the engine's "
+    "values") {
   TempDir dir;
   auto m = lpm::test::model_from(two_ply_scene());
   break_some_bonds(m);
@@ -168,7 +187,8 @@ TEST_CASE("snapshot: only the asked-for fields are written, and an independent r
   lpm::io::OutputSpec only;
   only.fields = {"ply", "displacement"};
   only.broken_bond_lines = false;
-  CHECK(lpm::io::snapshot_array_names(only.fields) == std::vector<std::string>{"displacement", "ply"});
+  CHECK(lpm::io::snapshot_array_names(only.fields) ==
+        std::vector<std::string>{"displacement", "ply"});
   const auto small = dir.path / "small.vtu";
   lpm::io::write_snapshot(small, m, u, 2, only);
   std::ifstream in(small, std::ios::binary);
@@ -202,12 +222,15 @@ TEST_CASE("snapshot: only the asked-for fields are written, and an independent r
   const auto fam = lpm::io::damage_by_family(m);
   const char* names[4] = {"damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
   for (int g = 0; g < 4; ++g)
-    pd[names[g]] = {{"type", "Float64"},
-                    {"components", 1},
-                    {"values", std::vector<double>(fam.begin() + static_cast<std::ptrdiff_t>(g * n),
-                                                   fam.begin() + static_cast<std::ptrdiff_t>((g + 1) * n))}};
+    pd[names[g]] = {
+        {"type", "Float64"},
+        {"components", 1},
+        {"values", std::vector<double>(fam.begin() + static_cast<std::ptrdiff_t>(g * n),
+                                       fam.begin() + static_cast<std::ptrdiff_t>((g + 1) * n))}};
   pd["ply"] = {{"type", "UInt8"}, {"components", 1}, {"values", m.particles.ply}};
-  pd["stress"] = {{"type", "Float64"}, {"components", 6}, {"values", flat(lpm::io::stress_vtk_order(m, u, nullptr))}};
+  pd["stress"] = {{"type", "Float64"},
+                  {"components", 6},
+                  {"values", flat(lpm::io::stress_vtk_order(m, u, nullptr))}};
   expected["lines"] = lpm::io::broken_bond_lines(m);
   CHECK(run_reader(file, expected) == 0);
 }

@@ -28,22 +28,29 @@ TEST_CASE("non-positive-definite materials are refused, naming the failing condi
     }
     return std::string();
   };
-  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 1.1, 0.1, 0.1}).find("1 - nu12*nu21 =") != std::string::npos);
-  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.9, 0.4, 0.4}).find("2*nu21*nu32*nu13") != std::string::npos);
-  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.49, 0.49, 0.49}).find("2*nu21*nu32*nu13") == std::string::npos);
-  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.6, 0.6, 0.6}).find("nu23*nu32 - 2*nu21*nu32*nu13") != std::string::npos);
+  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 1.1, 0.1, 0.1}).find("1 - nu12*nu21 =") !=
+        std::string::npos);
+  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.9, 0.4, 0.4}).find("2*nu21*nu32*nu13") !=
+        std::string::npos);
+  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.49, 0.49, 0.49}).find("2*nu21*nu32*nu13") ==
+        std::string::npos);
+  CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.6, 0.6, 0.6}).find("nu23*nu32 - 2*nu21*nu32*nu13") !=
+        std::string::npos);
   CHECK(message({1, -1, 1, 0.4, 0.4, 0.4, 0.3, 0.3, 0.3}).find("E2") != std::string::npos);
   CHECK(message({1, 1, 1, 0.4, 0.0, 0.4, 0.3, 0.3, 0.3}).find("G13") != std::string::npos);
   CHECK(message({1, 1, 1, 0.4, 0.4, 0.4, 0.3, 0.3, 0.3}).empty());
 }
 
 TEST_CASE("a material that satisfies the Cauchy relations has no nonlocal springs") {
-  // Isotropic with nu = 1/4 satisfies C12 = C44 (THEORY.md §3: then the model is a plain spring network).
-  const auto s = spring_constants(stiffness_matrix(EngineeringConstants::isotropic(200e9, 0.25)), 1e-3, Closure::tensor);
+  // Isotropic with nu = 1/4 satisfies C12 = C44 (THEORY.md §3: then the model is a plain spring
+  // network).
+  const auto s = spring_constants(stiffness_matrix(EngineeringConstants::isotropic(200e9, 0.25)),
+                                  1e-3, Closure::tensor);
   for (double t : s.T) CHECK(std::abs(t) < 1e-12 * s.k[0]);
   for (double k : s.k) CHECK(k > 0);
   // ... and for nu != 1/4 the nonlocal springs are needed.
-  const auto s2 = spring_constants(stiffness_matrix(EngineeringConstants::isotropic(200e9, 0.3)), 1e-3, Closure::tensor);
+  const auto s2 = spring_constants(stiffness_matrix(EngineeringConstants::isotropic(200e9, 0.3)),
+                                   1e-3, Closure::tensor);
   CHECK(std::abs(s2.T[0]) > 1e-3 * s2.k[0]);
 }
 
@@ -65,11 +72,13 @@ TEST_CASE("stability: G23 just above G12/2 passes, just below is refused with th
   // Transversely isotropic: k3 = 4R(C22 − C23 − G12) and C22 − C23 = 2 G23.
   EngineeringConstants above{171420, 9080, 9080, G12, G12, 0.505 * G12, 0.32, 0.32, 0.0};
   above.nu23 = 9080 / (2 * above.G23) - 1;
-  CHECK(stability_violation(spring_constants(stiffness_matrix(above), 0.5, Closure::tensor), above).empty());
+  CHECK(stability_violation(spring_constants(stiffness_matrix(above), 0.5, Closure::tensor), above)
+            .empty());
   EngineeringConstants below = above;
   below.G23 = 0.495 * G12;
   below.nu23 = 9080 / (2 * below.G23) - 1;
-  const auto why = stability_violation(spring_constants(stiffness_matrix(below), 0.5, Closure::tensor), below);
+  const auto why =
+      stability_violation(spring_constants(stiffness_matrix(below), 0.5, Closure::tensor), below);
   CHECK(why.find("k3") != std::string::npos);
   CHECK(why.find("G23 > G12/2") != std::string::npos);
   CHECK(stability_margin(spring_constants(stiffness_matrix(above), 0.5, Closure::tensor)) > 0);

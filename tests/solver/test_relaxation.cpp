@@ -4,9 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include "../support/scenes.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/solver/relaxation.hpp"
-#include "../support/scenes.hpp"
 
 using namespace lpm;
 
@@ -20,8 +20,8 @@ struct PatchProblem {
   double strain[3][3];
   explicit PatchProblem(const std::string& material_json, const char* angle = "0")
       : model(test::model_from(test::block_scene(
-            8, 8, std::string(R"([{"material": "M", "angle": )") + angle + R"(, "thickness": 8}])", test::kMonitor,
-            "{\"M\": " + material_json + "}"))) {
+            8, 8, std::string(R"([{"material": "M", "angle": )") + angle + R"(, "thickness": 8}])",
+            test::kMonitor, "{\"M\": " + material_json + "}"))) {
     const double e[3][3] = {{1e-4, 2e-5, -3e-5}, {2e-5, -4e-5, 1e-5}, {-3e-5, 1e-5, 6e-5}};
     auto& bc = model.boundary;
     for (int a = 0; a < 3; ++a)
@@ -49,26 +49,27 @@ const char* kIM7 = R"({ "E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13"
 }  // namespace
 
 TEST_CASE("relaxation recovers a homogeneous strain in the interior (displacement patch test)") {
-  for (const char* material : {kIM7, R"({"E": 70000, "nu": 0.33})", R"({"E": 70000, "nu": 0.25})"}) {
+  for (const char* material :
+       {kIM7, R"({"E": 70000, "nu": 0.33})", R"({"E": 70000, "nu": 0.25})"}) {
     CAPTURE(material);
-   for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
-    PatchProblem p(material, "90");
-    solver::DynamicRelaxation relax(p.model.view(), p.model.boundary);
-    std::vector<double> u(3 * p.model.particles.size(), 0.0);
-    solver::RelaxationSettings settings;
-    settings.method = method;
-    settings.tolerance = 1e-10;
-    const auto stats = relax.relax(u, 1.0, settings);
-    REQUIRE(stats.converged);
-    MESSAGE("iterations: " << stats.iterations);
-    double worst = 0, scale = 0;
-    for (std::size_t i = 0; i < p.model.particles.size(); ++i)
-      for (int a = 0; a < 3; ++a) {
-        worst = std::max(worst, std::abs(u[3 * i + a] - p.exact(i, a)));
-        scale = std::max(scale, std::abs(p.exact(i, a)));
-      }
-    CHECK(worst < 1e-7 * scale);
-   }
+    for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
+      PatchProblem p(material, "90");
+      solver::DynamicRelaxation relax(p.model.view(), p.model.boundary);
+      std::vector<double> u(3 * p.model.particles.size(), 0.0);
+      solver::RelaxationSettings settings;
+      settings.method = method;
+      settings.tolerance = 1e-10;
+      const auto stats = relax.relax(u, 1.0, settings);
+      REQUIRE(stats.converged);
+      MESSAGE("iterations: " << stats.iterations);
+      double worst = 0, scale = 0;
+      for (std::size_t i = 0; i < p.model.particles.size(); ++i)
+        for (int a = 0; a < 3; ++a) {
+          worst = std::max(worst, std::abs(u[3 * i + a] - p.exact(i, a)));
+          scale = std::max(scale, std::abs(p.exact(i, a)));
+        }
+      CHECK(worst < 1e-7 * scale);
+    }
   }
 }
 
@@ -108,16 +109,20 @@ TEST_CASE("iteration limit is reported, not hidden, a non-finite state is a RunE
   CHECK_THROWS_AS(relax.relax(u, 1.0, settings), RunError);
 }
 
-TEST_CASE("fictitious masses bound the stiffness: an undamped step never grows the energy of the stiffest mode") {
+TEST_CASE(
+    "fictitious masses bound the stiffness: an undamped step never grows the energy of the "
+    "stiffest mode") {
   // Gerschgorin masses must make max eig(M^-1 K) <= 4. Estimate the largest eigenvalue of M^-1 K by
   // power iteration with finite-difference K·v on a free cross-ply block.
   auto m = test::model_from(test::block_scene(
-      6, 5, R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
+      6, 5,
+      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
       test::kMonitor));
   solver::DynamicRelaxation relax(m.view(), m.boundary);
   const std::size_t n = m.particles.size();
   const auto& inverse_mass = relax.inverse_masses();
-  std::vector<double> v = test::random_field(3 * n, 1.0, 11), sums(4 * n), f0(3 * n), f1(3 * n), u(3 * n, 0.0);
+  std::vector<double> v = test::random_field(3 * n, 1.0, 11), sums(4 * n), f0(3 * n), f1(3 * n),
+                      u(3 * n, 0.0);
   forces::internal_forces(m.view(), u.data(), sums.data(), f0.data());
   double lambda = 0;
   const double h = 1e-7;
@@ -141,7 +146,9 @@ TEST_CASE("fictitious masses bound the stiffness: an undamped step never grows t
   CHECK(lambda <= 4.0);
 }
 
-TEST_CASE("newton-pcg: a stalled Newton iteration hands over to ADR instead of stopping with iterations left") {
+TEST_CASE(
+    "newton-pcg: a stalled Newton iteration hands over to ADR instead of stopping with iterations "
+    "left") {
   // Regression: Newton steps were capped at 50 and the solver then returned "not converged" with
   // most of max_iterations unused, which the run driver reported as "did not converge in
   // max_iterations iterations". Now a stall (or the cap) continues with ADR from Newton's state.
@@ -167,7 +174,8 @@ TEST_CASE("newton-pcg: a stalled Newton iteration hands over to ADR instead of s
     adr.method = solver::Method::adr;
     REQUIRE(relax.relax(v, 1.0, adr).converged);
     double diff = 0, scale = 0;
-    for (std::size_t k = 0; k < dofs; ++k) diff = std::max(diff, std::abs(u[k] - v[k])), scale = std::max(scale, std::abs(v[k]));
+    for (std::size_t k = 0; k < dofs; ++k)
+      diff = std::max(diff, std::abs(u[k] - v[k])), scale = std::max(scale, std::abs(v[k]));
     CHECK(diff < 1e-7 * scale);
   }
 
@@ -178,8 +186,8 @@ TEST_CASE("newton-pcg: a stalled Newton iteration hands over to ADR instead of s
     settings.max_iterations = 20000;
     std::vector<double> u(dofs, 0.0);
     const auto stats = relax.relax(u, 1.0, settings);
-    MESSAGE("Newton steps " << stats.newton_steps << ", iterations " << stats.iterations << ", relative residual "
-                            << stats.residual / stats.reference);
+    MESSAGE("Newton steps " << stats.newton_steps << ", iterations " << stats.iterations
+                            << ", relative residual " << stats.residual / stats.reference);
     CHECK(stats.newton_stalled);
     CHECK(stats.fell_back_to_adr);
     CHECK(stats.newton_steps < 50);  // detected as a stall, not by the cap
@@ -193,8 +201,10 @@ TEST_CASE("newton-pcg: a stalled Newton iteration hands over to ADR instead of s
     std::vector<double> u(dofs, 0.0);
     const auto stats = relax.relax(u, 1.0, settings);
     CHECK_FALSE(stats.converged);
-    CHECK(stats.fell_back_to_adr);  // a stall, or CG meeting a zero curvature on a vanishing residual
-    CHECK(stats.iterations >= settings.max_iterations);  // so "did not converge in max_iterations" is true
+    CHECK(
+        stats.fell_back_to_adr);  // a stall, or CG meeting a zero curvature on a vanishing residual
+    CHECK(stats.iterations >=
+          settings.max_iterations);  // so "did not converge in max_iterations" is true
     double worst = 0, scale = 0;
     for (std::size_t i = 0; i < p.model.particles.size(); ++i)
       for (int a = 0; a < 3; ++a) {
@@ -205,13 +215,15 @@ TEST_CASE("newton-pcg: a stalled Newton iteration hands over to ADR instead of s
   }
 }
 
-TEST_CASE("above the parallel threshold: forces and both solvers bitwise identical for 1 and 2 threads") {
+TEST_CASE(
+    "above the parallel threshold: forces and both solvers bitwise identical for 1 and 2 threads") {
   // The patch block above is smaller than core::kParallelMinParticles, so it runs serially; this
   // cross-ply block (24 x 24 x 16 = 9216 particles) takes the OpenMP paths: the blocked force pass,
   // ADR's fused per-block reduction, the fixed-order dot products of Newton-PCG.
   const std::string plies =
       R"([{"material": "IM7", "angle": 0, "thickness": 8}, {"material": "IM7", "angle": 90, "thickness": 8}])";
-  const std::string boundary = R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
+  const std::string boundary =
+      R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
     {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.02}, "fix": ["y", "z"]}])";
   auto m = test::model_from(test::block_scene(24, 24, plies, boundary));
   REQUIRE(static_cast<std::ptrdiff_t>(m.particles.size()) > core::kParallelMinParticles);
@@ -229,7 +241,8 @@ TEST_CASE("above the parallel threshold: forces and both solvers bitwise identic
       solver::RelaxationSettings settings;
       settings.method = method;
       settings.tolerance = 1e-12;
-      settings.max_iterations = 40;  // a fixed amount of work through every parallel loop (not converged)
+      settings.max_iterations =
+          40;  // a fixed amount of work through every parallel loop (not converged)
       const auto stats = relax.relax(u, 1.0, settings);
       REQUIRE(stats.iterations >= 40);
       results.push_back(u);
@@ -237,6 +250,8 @@ TEST_CASE("above the parallel threshold: forces and both solvers bitwise identic
   }
   omp_set_num_threads(omp_get_num_procs());
   CHECK(forces[0] == forces[1]);
-  CHECK(std::memcmp(results[0].data(), results[2].data(), results[0].size() * sizeof(double)) == 0);  // ADR
-  CHECK(std::memcmp(results[1].data(), results[3].data(), results[1].size() * sizeof(double)) == 0);  // Newton-PCG
+  CHECK(std::memcmp(results[0].data(), results[2].data(), results[0].size() * sizeof(double)) ==
+        0);  // ADR
+  CHECK(std::memcmp(results[1].data(), results[3].data(), results[1].size() * sizeof(double)) ==
+        0);  // Newton-PCG
 }

@@ -8,16 +8,19 @@
 
 namespace lpm::test {
 
-inline const char* kIM7 = R"("IM7": { "E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290,
+inline const char* kIM7 =
+    R"("IM7": { "E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290,
   "G23": 3500, "nu12": 0.32, "nu13": 0.32, "nu23": 0.30 })";
 
 /// A block nx × ny × nz (spacing 1, R = 0.5) with the given plies (each `layers` thick) and
 /// boundary JSON.
-inline std::string block_scene(int nx, int ny, const std::string& plies_json, const std::string& boundary_json,
+inline std::string block_scene(int nx, int ny, const std::string& plies_json,
+                               const std::string& boundary_json,
                                const std::string& materials_json = std::string("{") + kIM7 + "}",
                                const std::string& extra = "") {
-  return std::string("{ \"units\": \"mm-N-MPa\", \"lattice\": {\"radius\": 0.5}, \"materials\": ") + materials_json +
-         ", \"laminate\": {\"plies\": " + plies_json + "}, \"specimen\": {\"length\": " + std::to_string(nx) +
+  return std::string("{ \"units\": \"mm-N-MPa\", \"lattice\": {\"radius\": 0.5}, \"materials\": ") +
+         materials_json + ", \"laminate\": {\"plies\": " + plies_json +
+         "}, \"specimen\": {\"length\": " + std::to_string(nx) +
          ", \"width\": " + std::to_string(ny) + "}, \"boundary\": " + boundary_json + extra + "}";
 }
 
@@ -26,7 +29,8 @@ inline app::Model model_from(const std::string& json) {
 }
 
 /// A monitor-only boundary (nothing prescribed) for tests that only evaluate forces.
-inline const char* kMonitor = R"([{"name": "all", "region": {"box": [[-1e9,-1e9,-1e9],[1e9,1e9,1e9]]}}])";
+inline const char* kMonitor =
+    R"([{"name": "all", "region": {"box": [[-1e9,-1e9,-1e9],[1e9,1e9,1e9]]}}])";
 
 inline std::vector<double> random_field(std::size_t n, double amplitude, unsigned seed) {
   std::mt19937_64 rng(seed);

@@ -37,7 +37,8 @@ struct Model {
   }
 };
 
-/// Bytes the run will need for `sites` particles (upper bound used to refuse scenes that do not fit).
+/// Bytes the run will need for `sites` particles (upper bound used to refuse scenes that do not
+/// fit).
 std::size_t estimate_memory_bytes(std::size_t sites);
 
 /// Available physical memory (MemAvailable), or 0 if unknown.

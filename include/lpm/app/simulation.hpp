@@ -26,15 +26,15 @@ struct RunOptions {
 /// A checkpoint stores exactly this, taken between increments, so a resumed run repeats the
 /// same arithmetic as an uninterrupted one.
 struct RunState {
-  int increment = 1;          // next increment to work on (1-based)
-  double lambda = 0;          // last converged load factor
-  double lambda_before = 0;   // the converged load factor before it (for extrapolation)
-  int cut_level = 0;          // current sub-step = one increment / 2^cut_level
+  int increment = 1;         // next increment to work on (1-based)
+  double lambda = 0;         // last converged load factor
+  double lambda_before = 0;  // the converged load factor before it (for extrapolation)
+  int cut_level = 0;         // current sub-step = one increment / 2^cut_level
   double external_work = 0;
   double released_energy = 0;
   std::int64_t total_iterations = 0;
-  double wall_offset = 0;     // wall time spent before a restart
-  bool finished = false;      // stopped by the load-drop criterion
+  double wall_offset = 0;  // wall time spent before a restart
+  bool finished = false;   // stopped by the load-drop criterion
   std::vector<double> displacement, displacement_before;
   std::vector<io::HistoryRow> history;
 };
@@ -74,8 +74,8 @@ class Simulation {
  private:
   enum class Outcome { accepted, cut_back, interrupted };
   Outcome advance(double lambda_target, const solver::RelaxationSettings& settings, bool allow_cut);
-  io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations, double residual,
-                         std::int64_t broken_now);
+  io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
+                         double residual, std::int64_t broken_now);
   double loaded_force(const io::HistoryRow& row) const;
   void write_history() const;
   void write_summary(const RunSummary& summary) const;

@@ -18,8 +18,8 @@ inline constexpr std::uint8_t kBroken = 1;
 struct BondTable {
   std::vector<std::uint32_t> row_begin;  // num_particles + 1
   std::vector<std::int32_t> neighbour;
-  std::vector<std::uint8_t> direction;   // index into kDirections
-  std::vector<std::uint8_t> state;       // kIntact / kBroken; both ends always agree
+  std::vector<std::uint8_t> direction;  // index into kDirections
+  std::vector<std::uint8_t> state;      // kIntact / kBroken; both ends always agree
 
   std::size_t num_bond_ends() const { return neighbour.size(); }
   /// Index of the bond end at particle j = neighbour[b] that points back to i (the "mate").
@@ -42,11 +42,16 @@ struct BondConstants {
   double rest_length[kNumShells] = {0, 0};
   double offset[kNumDirections][3] = {};  // reference bond vector of each direction
   bool nonlocal = true;                   // false when every T vanishes (Cauchy material)
-  double k_at(int ply, int d) const { return k[static_cast<std::size_t>(ply) * kNumDirections + d]; }
-  double T_at(int ply, int d) const { return T[static_cast<std::size_t>(ply) * kNumDirections + d]; }
+  double k_at(int ply, int d) const {
+    return k[static_cast<std::size_t>(ply) * kNumDirections + d];
+  }
+  double T_at(int ply, int d) const {
+    return T[static_cast<std::size_t>(ply) * kNumDirections + d];
+  }
 };
 
-BondConstants make_bond_constants(double radius, const std::vector<material::SpringConstants>& ply_springs,
+BondConstants make_bond_constants(double radius,
+                                  const std::vector<material::SpringConstants>& ply_springs,
                                   const std::vector<double>& ply_angles);
 
 }  // namespace lpm::bonds

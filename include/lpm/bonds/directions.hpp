@@ -18,13 +18,32 @@ struct Direction {
 
 /// Opposite directions are adjacent: opposite(d) == d ^ 1.
 inline constexpr std::array<Direction, kNumDirections> kDirections{{
-    {1, 0, 0, 0},  {-1, 0, 0, 0},  {0, 1, 0, 0},  {0, -1, 0, 0},  {0, 0, 1, 0},  {0, 0, -1, 0},
-    {1, 1, 0, 1},  {-1, -1, 0, 1}, {1, -1, 0, 1}, {-1, 1, 0, 1},  {1, 0, 1, 1},  {-1, 0, -1, 1},
-    {1, 0, -1, 1}, {-1, 0, 1, 1},  {0, 1, 1, 1},  {0, -1, -1, 1}, {0, 1, -1, 1}, {0, -1, 1, 1},
+    {1, 0, 0, 0},
+    {-1, 0, 0, 0},
+    {0, 1, 0, 0},
+    {0, -1, 0, 0},
+    {0, 0, 1, 0},
+    {0, 0, -1, 0},
+    {1, 1, 0, 1},
+    {-1, -1, 0, 1},
+    {1, -1, 0, 1},
+    {-1, 1, 0, 1},
+    {1, 0, 1, 1},
+    {-1, 0, -1, 1},
+    {1, 0, -1, 1},
+    {-1, 0, 1, 1},
+    {0, 1, 1, 1},
+    {0, -1, -1, 1},
+    {0, 1, -1, 1},
+    {0, -1, 1, 1},
 }};
 
-constexpr int opposite(int direction) { return direction ^ 1; }
-constexpr int shell_of(int direction) { return kDirections[direction].shell; }
+constexpr int opposite(int direction) {
+  return direction ^ 1;
+}
+constexpr int shell_of(int direction) {
+  return kDirections[direction].shell;
+}
 
 /// Index of the lattice offset (dx,dy,dz), or -1 if it is not a bond direction.
 int direction_index(int dx, int dy, int dz);

@@ -18,13 +18,15 @@ inline constexpr std::ptrdiff_t kParallelMinParticles = 8192;
 template <int K>
 class FixedOrderSum {
  public:
-  explicit FixedOrderSum(std::size_t n) : n_(n), partial_((n + kReductionBlock - 1) / kReductionBlock) {}
+  explicit FixedOrderSum(std::size_t n)
+      : n_(n), partial_((n + kReductionBlock - 1) / kReductionBlock) {}
 
   /// body(i, acc) adds particle i's contributions into acc[0..K-1].
   template <class Body>
   std::array<double, K> operator()(Body&& body) {
     const std::ptrdiff_t blocks = static_cast<std::ptrdiff_t>(partial_.size());
-#pragma omp parallel for schedule(static) if (static_cast<std::ptrdiff_t>(n_) > kParallelMinParticles)
+#pragma omp parallel for schedule(static) if (static_cast <std::ptrdiff_t>(n_) > \
+                                              kParallelMinParticles)
     for (std::ptrdiff_t blk = 0; blk < blocks; ++blk) {
       std::array<double, K> acc{};
       const std::size_t lo = static_cast<std::size_t>(blk) * kReductionBlock;

@@ -32,12 +32,13 @@ void check_failure_data(const io::Scene& scene);
 /// Particles no longer connected (through intact bonds) to any particle with a prescribed
 /// displacement: loose fragments and single detached particles (1 = detached). The solver freezes
 /// them, so they neither pollute the residual nor drift as free rigid bodies.
-std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds, const loading::Boundary& boundary,
+std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds,
+                                             const loading::Boundary& boundary,
                                              std::size_t num_particles);
 
 struct BreakResult {
-  double max_ratio = 0;        // largest stretch / critical stretch over intact bonds in tension
-  std::int64_t broken = 0;     // bonds (pairs) broken in this call
+  double max_ratio = 0;     // largest stretch / critical stretch over intact bonds in tension
+  std::int64_t broken = 0;  // bonds (pairs) broken in this call
 };
 
 /// Scratch for the ratio pass (allocate once).
@@ -45,12 +46,13 @@ class BondBreaker {
  public:
   explicit BondBreaker(std::size_t num_bond_ends) : ratio_(num_bond_ends, 0.0) {}
   /// Largest stretch ratio over intact bonds (no change to the bonds).
-  double max_ratio(const forces::LatticeView& view, const double* displacement, const std::vector<double>& critical);
-  /// Break every bond whose ratio is >= 1 and >= fraction · max_ratio (both ends). Call after max_ratio().
-  /// With `cleave`, a broken axial (nearest-neighbour) bond i–j also severs the diagonals of i and
-  /// of j that cross the same mid-plane: the crack face it opens cuts them. Without it, a uniform
-  /// field breaks the axial bonds everywhere while the much stronger diagonals keep carrying load
-  /// (diffuse softening instead of a crack).
+  double max_ratio(const forces::LatticeView& view, const double* displacement,
+                   const std::vector<double>& critical);
+  /// Break every bond whose ratio is >= 1 and >= fraction · max_ratio (both ends). Call after
+  /// max_ratio(). With `cleave`, a broken axial (nearest-neighbour) bond i–j also severs the
+  /// diagonals of i and of j that cross the same mid-plane: the crack face it opens cuts them.
+  /// Without it, a uniform field breaks the axial bonds everywhere while the much stronger
+  /// diagonals keep carrying load (diffuse softening instead of a crack).
   BreakResult break_batch(bonds::BondTable& bonds, double fraction, bool cleave);
 
  private:

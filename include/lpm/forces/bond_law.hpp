@@ -5,8 +5,8 @@
 namespace lpm::forces {
 
 /// ΔL = |ξ + η| − L0 for reference bond vector ξ and relative displacement η (geometrically exact).
-inline double bond_elongation(const double* xi, double eta_x, double eta_y, double eta_z, double rest_length,
-                              double* unit) {
+inline double bond_elongation(const double* xi, double eta_x, double eta_y, double eta_z,
+                              double rest_length, double* unit) {
   const double rx = xi[0] + eta_x, ry = xi[1] + eta_y, rz = xi[2] + eta_z;
   const double length = std::sqrt(rx * rx + ry * ry + rz * rz);
   const double inv = 1.0 / length;
@@ -17,15 +17,18 @@ inline double bond_elongation(const double* xi, double eta_x, double eta_y, doub
 }
 
 /// The local part of the tension of bond ij: ¼(kⁱ + kʲ) ΔL (all of it when every T = 0).
-inline double local_tension(double k_i, double k_j, double elongation) { return 0.25 * (k_i + k_j) * elongation; }
+inline double local_tension(double k_i, double k_j, double elongation) {
+  return 0.25 * (k_i + k_j) * elongation;
+}
 
 /// Tension of bond ij: ∂E/∂ΔL_ij with each end's own constants and shell sums S, W.
-inline double bond_tension(double k_i, double k_j, double T_i, double T_j, double elongation, double S_i,
-                           double W_i, double S_j, double W_j) {
+inline double bond_tension(double k_i, double k_j, double T_i, double T_j, double elongation,
+                           double S_i, double W_i, double S_j, double W_j) {
   return local_tension(k_i, k_j, elongation) + 0.25 * (T_i * S_i + W_i + T_j * S_j + W_j);
 }
 
-/// Energy of one particle's shell: ½ Σ k δl² + ½ W S with δl = ΔL/2 (Σ k δl² accumulated by the caller).
+/// Energy of one particle's shell: ½ Σ k δl² + ½ W S with δl = ΔL/2 (Σ k δl² accumulated by the
+/// caller).
 inline double shell_energy(double sum_k_half_elongation_sq, double S, double W) {
   return 0.5 * sum_k_half_elongation_sq + 0.5 * W * S;
 }

@@ -12,7 +12,7 @@ namespace lpm::forces {
 
 /// Read-only view of the model the kernels need.
 struct LatticeView {
-  std::size_t num_particles = 0;    // owned particles whose forces are computed
+  std::size_t num_particles = 0;  // owned particles whose forces are computed
   const std::uint32_t* row_begin = nullptr;
   const std::int32_t* neighbour = nullptr;
   const std::uint8_t* direction = nullptr;
@@ -21,8 +21,8 @@ struct LatticeView {
   const bonds::BondConstants* constants = nullptr;
 };
 
-LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply, std::size_t num_particles,
-                      const bonds::BondConstants& constants);
+LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply,
+                      std::size_t num_particles, const bonds::BondConstants& constants);
 
 /// Number of doubles per particle in the shell-sum array: S and W for each of the 2 shells.
 inline constexpr int kShellSumStride = 4;
@@ -31,18 +31,19 @@ inline constexpr int kShellSumStride = 4;
 void compute_shell_sums(const LatticeView& view, const double* displacement, double* shell_sums);
 
 /// Pass 2: internal force on every particle (f = −∂E/∂u). Needs the shell sums of pass 1.
-void compute_internal_forces(const LatticeView& view, const double* displacement, const double* shell_sums,
-                             double* force);
+void compute_internal_forces(const LatticeView& view, const double* displacement,
+                             const double* shell_sums, double* force);
 
 /// Both passes (pass 1 only when the view's constants are nonlocal; otherwise the shell sums are
 /// set to zero, which keeps the energy and stress formulas exact).
-void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums, double* force);
+void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums,
+                     double* force);
 
 /// Work fused into the force pass: `call(context, lo, hi)` runs once for every block of particles
-/// [lo, hi) = [b·core::kReductionBlock, min(n, (b+1)·core::kReductionBlock)), right after the forces
-/// of the block are final, on the thread that computed them (so f is still in cache). Blocks are
-/// the fixed blocks of core::FixedOrderSum: per-block partial sums written there and added in block
-/// order afterwards are bitwise independent of the thread count.
+/// [lo, hi) = [b·core::kReductionBlock, min(n, (b+1)·core::kReductionBlock)), right after the
+/// forces of the block are final, on the thread that computed them (so f is still in cache). Blocks
+/// are the fixed blocks of core::FixedOrderSum: per-block partial sums written there and added in
+/// block order afterwards are bitwise independent of the thread count.
 struct BlockEpilogue {
   void (*call)(void* context, std::size_t lo, std::size_t hi) = nullptr;
   void* context = nullptr;
@@ -51,8 +52,8 @@ struct BlockEpilogue {
 /// Both passes, with `epilogue` fused into pass 2. Unlike the overload above, a Cauchy view leaves
 /// `shell_sums` untouched: the caller keeps them zero (a solver's sums are zero from construction),
 /// which saves rewriting 32 B of zeros per particle per evaluation.
-void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums, double* force,
-                     const BlockEpilogue& epilogue);
+void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums,
+                     double* force, const BlockEpilogue& epilogue);
 
 /// Total strain energy E = Σ_p Σ_s U_p,s (THEORY.md §2), fixed-order sum. Needs the shell sums.
 double strain_energy(const LatticeView& view, const double* displacement, const double* shell_sums);
@@ -68,11 +69,11 @@ void virial_stress(const LatticeView& view, const double* displacement, const do
 /// Tangent stiffness times a direction, matrix-free: out = K·p = −∂f/∂u · p at displacement u
 /// (exact linearisation of both passes, including the geometric term F/l (I − e⊗e)). Needs the
 /// shell sums of u; `direction_sums` is scratch of the same size.
-void apply_tangent(const LatticeView& view, const double* displacement, const double* shell_sums, const double* p,
-                   double* direction_sums, double* out);
+void apply_tangent(const LatticeView& view, const double* displacement, const double* shell_sums,
+                   const double* p, double* direction_sums, double* out);
 
 /// Tension of the bond end b at particle i (for failure checks and diagnostics).
-double bond_end_tension(const LatticeView& view, std::size_t i, std::uint32_t b, const double* displacement,
-                        const double* shell_sums, double* elongation);
+double bond_end_tension(const LatticeView& view, std::size_t i, std::uint32_t b,
+                        const double* displacement, const double* shell_sums, double* elongation);
 
 }  // namespace lpm::forces

@@ -62,7 +62,8 @@ std::uint64_t model_fingerprint(const app::Model& model);
 std::uint64_t critical_hash(const std::vector<double>& critical);
 
 /// Identity of `model`, built from `config_text` (the config file's contents).
-ModelIdentity identify(const app::Model& model, const std::string& config_text, const std::vector<double>& critical);
+ModelIdentity identify(const app::Model& model, const std::string& config_text,
+                       const std::vector<double>& critical);
 
 struct Checkpoint {
   ModelIdentity identity;
@@ -92,7 +93,8 @@ Checkpoint read_checkpoint(const std::filesystem::path& path);
 /// InputError unless `checkpoint` belongs to the model `current` describes: names a checkpoint
 /// of a different scene, an edited model (with the changed config keys), another program
 /// version, or a model that builds differently.
-void check_compatible(const Checkpoint& checkpoint, const ModelIdentity& current, const std::filesystem::path& path);
+void check_compatible(const Checkpoint& checkpoint, const ModelIdentity& current,
+                      const std::filesystem::path& path);
 
 /// Bond states must agree at both ends and be intact/broken; InputError otherwise.
 void check_bond_states(const app::Model& model, std::span<const std::uint8_t> bond_state,

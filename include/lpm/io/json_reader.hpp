@@ -22,7 +22,8 @@ class JsonObject {
   double positive(const std::string& key);
   double positive(const std::string& key, double fallback);
   double non_negative(const std::string& key, double fallback);
-  std::int64_t integer(const std::string& key, std::int64_t fallback, std::int64_t min, std::int64_t max);
+  std::int64_t integer(const std::string& key, std::int64_t fallback, std::int64_t min,
+                       std::int64_t max);
   bool boolean(const std::string& key, bool fallback);
   std::string string(const std::string& key);
   std::string string(const std::string& key, const std::string& fallback);

@@ -24,6 +24,7 @@ std::vector<std::pair<std::string, std::string>> format_profiles(const app::Mode
 
 /// Write profiles/<name>.csv under `directory` for every profile of the scene (atomically, each
 /// file). Returns the number of files written. Throws RunError if a file cannot be written.
-int write_profiles(const std::filesystem::path& directory, const app::Model& model, const std::vector<double>& u);
+int write_profiles(const std::filesystem::path& directory, const app::Model& model,
+                   const std::vector<double>& u);
 
 }  // namespace lpm::io

@@ -53,9 +53,9 @@ struct CutoutSpec {
 
 struct RegionSpec {
   enum class Kind { face, box } kind = Kind::face;
-  int axis = 0;       // face: 0,1,2 = x,y,z
-  int side = 0;       // face: 0 = minus, 1 = plus
-  int layers = 1;     // face: particle layers
+  int axis = 0;                      // face: 0,1,2 = x,y,z
+  int side = 0;                      // face: 0 = minus, 1 = plus
+  int layers = 1;                    // face: particle layers
   std::array<double, 3> lo{}, hi{};  // box
 };
 
@@ -65,7 +65,12 @@ enum class Prescription : std::uint8_t { none, displacement, force };
 /// How a group's applied force is spread over its members: each member gets a share
 /// proportional to the profile evaluated at its reference (x, y) (docs/config.md "distribution").
 struct LoadDistribution {
-  enum class Profile { uniform, sinusoidal_x, sinusoidal_y, bisinusoidal } profile = Profile::uniform;
+  enum class Profile {
+    uniform,
+    sinusoidal_x,
+    sinusoidal_y,
+    bisinusoidal
+  } profile = Profile::uniform;
   std::array<double, 2> span{};    // a (and b): half-wavelengths of the sines along x (and y)
   std::array<double, 2> origin{};  // (x0, y0): the profile is evaluated at (x - x0, y - y0)
   /// uniform: 1; sinusoidal_x: sin(pi (x-x0)/a); sinusoidal_y: sin(pi (y-y0)/b);
@@ -78,12 +83,15 @@ const char* profile_name(LoadDistribution::Profile p);
 struct GroupSpec {
   std::string name;
   RegionSpec region;
-  std::array<Prescription, 3> prescription{Prescription::none, Prescription::none, Prescription::none};
+  std::array<Prescription, 3> prescription{Prescription::none, Prescription::none,
+                                           Prescription::none};
   // displacement: the total displacement; force: the total force of the group; traction (a force
-  // component given per area, see `traction`): the peak surface traction. Reached at the last increment.
+  // component given per area, see `traction`): the peak surface traction. Reached at the last
+  // increment.
   std::array<double, 3> value{};
-  std::array<bool, 3> traction{};  // force component given as a traction (force per area of the face)
-  LoadDistribution distribution;   // shape of the force/traction components over the members
+  std::array<bool, 3>
+      traction{};  // force component given as a traction (force per area of the face)
+  LoadDistribution distribution;  // shape of the force/traction components over the members
   bool is_monitor() const;
 };
 
@@ -98,13 +106,13 @@ struct SolverSpec {
 
 struct FailureControl {
   bool enabled = false;
-  double batch_fraction = 1.0;           // break every bond within this fraction of the most critical
-  int max_rebalances = 500;               // re-equilibrations per step before cutting it back
-  double overshoot = 0.02;                // cut the step back if the first bond is over threshold by more
-  bool cleave = true;                     // a broken axial bond severs the diagonals crossing its crack face
+  double batch_fraction = 1.0;  // break every bond within this fraction of the most critical
+  int max_rebalances = 500;     // re-equilibrations per step before cutting it back
+  double overshoot = 0.02;      // cut the step back if the first bond is over threshold by more
+  bool cleave = true;           // a broken axial bond severs the diagonals crossing its crack face
   double min_increment_fraction = 1.0 / 64.0;  // smallest cut-back, as a fraction of one increment
-  double stop_at_load_fraction = 0.0;     // stop once the load falls below this fraction of the peak
-  double scatter = 0.0;                   // coefficient of variation of critical stretches
+  double stop_at_load_fraction = 0.0;  // stop once the load falls below this fraction of the peak
+  double scatter = 0.0;                // coefficient of variation of critical stretches
   std::uint64_t seed = 1;
 };
 

@@ -28,7 +28,8 @@
 namespace lpm::io {
 
 /// Current positions: reference position + displacement, 3 per particle.
-std::vector<double> current_positions(const app::Model& model, std::span<const double> displacement);
+std::vector<double> current_positions(const app::Model& model,
+                                      std::span<const double> displacement);
 
 /// Broken fraction of each particle's bond ends.
 std::vector<double> damage(const app::Model& model);
@@ -56,8 +57,8 @@ struct SnapshotStats {
 /// and write them to `path` atomically; `time` becomes the FieldData TimeValue. `shell_sums` as
 /// for stress_vtk_order (only used when "stress" is asked for).
 SnapshotStats write_snapshot(const std::filesystem::path& path, const app::Model& model,
-                             std::span<const double> displacement, double time, const OutputSpec& output,
-                             const double* shell_sums = nullptr);
+                             std::span<const double> displacement, double time,
+                             const OutputSpec& output, const double* shell_sums = nullptr);
 
 /// File name of the snapshot of `increment`: snapshot_NNNNNN.vtu (six digits, more if needed).
 std::string snapshot_file_name(int increment);

@@ -5,7 +5,8 @@
 namespace lpm::lattice {
 
 template <class Visit>
-void CellList::for_each_neighbour(std::size_t i, Visit&& visit, std::vector<std::int32_t>& scratch) const {
+void CellList::for_each_neighbour(std::size_t i, Visit&& visit,
+                                  std::vector<std::int32_t>& scratch) const {
   const double* p = &positions_[3 * i];
   int c[3];
   cell_of(p[0], p[1], p[2], &c[0], &c[1], &c[2]);
@@ -21,7 +22,8 @@ void CellList::for_each_neighbour(std::size_t i, Visit&& visit, std::vector<std:
           const std::int32_t j = cell_points_[k];
           if (static_cast<std::size_t>(j) == i) continue;
           const double* q = &positions_[3 * static_cast<std::size_t>(j)];
-          const double d2 = (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) + (q[2] - p[2]) * (q[2] - p[2]);
+          const double d2 = (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) +
+                            (q[2] - p[2]) * (q[2] - p[2]);
           if (d2 <= cutoff2) scratch.push_back(j);
         }
       }
@@ -30,7 +32,9 @@ void CellList::for_each_neighbour(std::size_t i, Visit&& visit, std::vector<std:
   std::sort(scratch.begin(), scratch.end());
   for (const std::int32_t j : scratch) {
     const double* q = &positions_[3 * static_cast<std::size_t>(j)];
-    visit(static_cast<std::size_t>(j), std::sqrt((q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) + (q[2] - p[2]) * (q[2] - p[2])));
+    visit(static_cast<std::size_t>(j),
+          std::sqrt((q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) +
+                    (q[2] - p[2]) * (q[2] - p[2])));
   }
 }
 

@@ -28,14 +28,15 @@ int whole_spacings(double extent, double spacing, const std::string& what);
 
 /// The grid for a scene, with one PlyLayers per ply. Throws InputError when a dimension or ply
 /// thickness is not a whole number of particle spacings.
-Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies, std::vector<std::string>& warnings);
+Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
+               std::vector<std::string>& warnings);
 
 struct ParticleStore {
   std::size_t num_owned = 0;
-  std::size_t num_halo = 0;           // reserved for domain decomposition; always 0 today
-  std::vector<std::int32_t> site;     // 3 per particle: lattice indices (i, j, k)
-  std::vector<double> position;       // 3 per particle: reference position
-  std::vector<std::uint8_t> ply;      // ply index (bottom ply = 0)
+  std::size_t num_halo = 0;        // reserved for domain decomposition; always 0 today
+  std::vector<std::int32_t> site;  // 3 per particle: lattice indices (i, j, k)
+  std::vector<double> position;    // 3 per particle: reference position
+  std::vector<std::uint8_t> ply;   // ply index (bottom ply = 0)
   std::size_t size() const { return num_owned + num_halo; }
 };
 

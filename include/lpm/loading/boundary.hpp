@@ -17,12 +17,12 @@ struct Group {
   std::string name;
   std::vector<std::int32_t> members;
   std::array<io::Prescription, 3> prescription{};
-  std::array<double, 3> value{};     // displacement, or the total force the members receive (λ = 1)
+  std::array<double, 3> value{};  // displacement, or the total force the members receive (λ = 1)
   std::array<bool, 3> distributed{};  // force component spread non-uniformly (see applied_force)
 };
 
 struct Boundary {
-  std::vector<std::uint8_t> dof_kind;          // 3 per particle
+  std::vector<std::uint8_t> dof_kind;           // 3 per particle
   std::vector<double> prescribed_displacement;  // 3 per particle, at load factor 1
   std::vector<double> applied_force;            // 3 per particle, at load factor 1
   std::vector<Group> groups;

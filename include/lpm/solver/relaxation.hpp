@@ -61,8 +61,8 @@ class DynamicRelaxation {
 
   /// Relax `displacement` (3 per particle; free DOFs are the initial guess) to equilibrium at
   /// load factor λ. Prescribed DOFs are set to λ·target. Throws RunError on divergence.
-  RelaxationStats relax(std::vector<double>& displacement, double load_factor, const RelaxationSettings& settings,
-                        const ProgressCallback& progress = {});
+  RelaxationStats relax(std::vector<double>& displacement, double load_factor,
+                        const RelaxationSettings& settings, const ProgressCallback& progress = {});
 
   /// Internal forces, shell sums at the last evaluated state (the equilibrium after relax()).
   const std::vector<double>& internal_force() const { return force_; }
@@ -80,11 +80,13 @@ class DynamicRelaxation {
   std::array<double, 5> evaluate_adr(const std::vector<double>& u, double load_factor, bool first);
   void allocate_newton_work();
   void set_prescribed(std::vector<double>& u, double load_factor) const;
-  RelaxationStats relax_adr(std::vector<double>& u, double load_factor, const RelaxationSettings& settings,
-                            const ProgressCallback& progress, std::int64_t iterations_so_far);
+  RelaxationStats relax_adr(std::vector<double>& u, double load_factor,
+                            const RelaxationSettings& settings, const ProgressCallback& progress,
+                            std::int64_t iterations_so_far);
   /// Returns false if it had to give up (negative curvature); `stats` then holds the work done.
-  bool relax_newton_pcg(std::vector<double>& u, double load_factor, const RelaxationSettings& settings,
-                        const ProgressCallback& progress, RelaxationStats& stats);
+  bool relax_newton_pcg(std::vector<double>& u, double load_factor,
+                        const RelaxationSettings& settings, const ProgressCallback& progress,
+                        RelaxationStats& stats);
   /// ‖r‖ on free DOFs and max(‖reactions‖, ‖applied‖, floor) for the current evaluation.
   std::pair<double, double> residual_norms(double load_factor);
 
