@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "../support/files.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -17,19 +19,10 @@ struct Run {
 };
 
 fs::path scratch(const std::string& name) {
-  const auto dir =
-      fs::temp_directory_path() / ("lpm_cli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return lpm::test::scratch_dir("cli", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using lpm::test::slurp;
 
 Run run(const std::string& args, const fs::path& dir) {
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";

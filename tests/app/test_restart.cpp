@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "../support/files.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/io/checkpoint.hpp"
 #include "lpm/io/scene.hpp"
@@ -30,19 +31,10 @@ using namespace std::chrono_literals;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const auto dir =
-      fs::temp_directory_path() / ("lpm_restart_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return lpm::test::scratch_dir("restart", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using lpm::test::slurp;
 
 struct Run {
   int exit_code;
@@ -543,7 +535,10 @@ TEST_CASE(
     "checkpoint") {
   const auto dir = scratch("sigkill");
   const auto config = dir / "block.json";
-  write(config, unloaded_block(60));
+  // Long enough (each unloaded increment takes milliseconds) that the random kill lands before the
+  // end.
+  constexpr int kIncrements = 300;
+  write(config, unloaded_block(kIncrements));
   const auto out = dir / "out";
   std::mt19937 rng(std::random_device{}());
   std::uniform_int_distribution<int> delay_ms(0, 1500);
@@ -596,7 +591,7 @@ TEST_CASE(
                         dir);
   INFO(last.err);
   CHECK(last.exit_code == 0);
-  CHECK(history_rows(out / "history.csv") == 60);
+  CHECK(history_rows(out / "history.csv") == kIncrements);
   CHECK(temporaries_in(out).empty());
   fs::remove_all(dir);
 }

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/files.hpp"
 #include "../support/scenes.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/core/error.hpp"
@@ -32,19 +33,10 @@ using nlohmann::json;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  const auto dir =
-      fs::temp_directory_path() / ("lpm_hard_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return lpm::test::scratch_dir("hard", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using lpm::test::slurp;
 
 struct Run {
   int exit_code;
