@@ -136,6 +136,16 @@ Model build_model(const io::Scene& scene) {
   model.bonds = bonds::build_bonds(model.grid, model.particles, scene.cutouts);
   model.constants = bonds::make_bond_constants(scene.radius, springs, angles);
   model.boundary = loading::make_boundary(scene.groups, model.grid, model.particles);
+  for (std::size_t k = 0; k < scene.failure.no_fail.size(); ++k) {
+    const auto members =
+        loading::select_region(scene.failure.no_fail[k], model.grid, model.particles);
+    if (members.empty())
+      throw InputError("failure.no_fail[" + std::to_string(k) +
+                       "]: selects no particle; check the face/layers or the box corners against "
+                       "the specimen (particles sit at (i + 1/2)·2R)");
+    model.no_fail.resize(model.particles.size(), 0);
+    for (const auto i : members) model.no_fail[static_cast<std::size_t>(i)] = 1;
+  }
   if (model.boundary.num_prescribed == 0) {
     model.warnings.push_back(
         "no displacement is prescribed anywhere: rigid-body motion is restrained only by "

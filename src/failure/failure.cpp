@@ -208,6 +208,8 @@ std::vector<double> critical_stretches(const app::Model& m) {
             std::clamp(1.0 + cov * hashed_normal(m.scene.failure.seed, lo * 18 + dir_lo), 0.2, 1.8);
         s *= factor;
       }
+      // A zero critical stretch never breaks: grips and tabs (failure.no_fail) hold.
+      if (!m.no_fail.empty() && (m.no_fail[i] || m.no_fail[j])) s = 0;
       crit[b] = s;
     }
   }

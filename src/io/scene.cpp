@@ -643,6 +643,14 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
     fc.scatter = f.non_negative("scatter", fc.scatter);
     if (fc.scatter >= 0.5) f.fail("scatter", "a coefficient of variation in [0, 0.5)");
     fc.seed = static_cast<std::uint64_t>(f.integer("seed", 1, 0, std::int64_t{1} << 62));
+    if (f.has("no_fail")) {
+      const json& zones = f.raw("no_fail");
+      if (!zones.is_array())
+        f.fail("no_fail", "an array of regions ({\"face\": ...} or {\"box\": ...})");
+      for (std::size_t i = 0; i < zones.size(); ++i)
+        fc.no_fail.push_back(parse_region(JsonObject(
+            zones[i], f.child_path("no_fail") + "[" + std::to_string(i) + "]", f.file())));
+    }
     f.finish();
   }
 

@@ -159,6 +159,12 @@ def f(c): c['materials']['IM7'].update(E2=6000, E3=6000, G23=2300)  # G23 = E2/(
 case('unstable_ply_G23', f, ['{case}: materials."IM7" (used by laminate.plies[0]): k3 = ', 'G23 > G12/2'])
 def f(c): c['laminate']['plies'][1]['angle'] = 45
 case('angle_45', f, '{case}: laminate.plies[1].angle = 45: only 0° and 90° plies are supported so far')
+def f(c): c['failure'] = {'enabled': True, 'no_fail': {'face': 'x-'}}
+case('failure_no_fail_not_array', f, '{case}: failure.no_fail: expected an array of regions')
+def f(c): c['failure'] = {'enabled': True, 'no_fail': [{'face': 'x-', 'layer': 2}]}
+case('failure_no_fail_unknown_key', f, '{case}: failure.no_fail[0].layer: unknown key')
+def f(c): c['failure'] = {'enabled': True, 'no_fail': [{'face': 'x-'}, {'box': [[50, 50, 50], [60, 60, 60]]}]}
+case('failure_no_fail_empty', f, 'failure.no_fail[1]: selects no particle')
 def f(c): c['materials']['IM7']['failure']['criterion'] = 'tsai-wu'
 case('failure_criterion_unknown', f, '{case}: materials.IM7.failure.criterion: expected one of "strength", "energy", "stretch", got the string "tsai-wu"')
 

@@ -68,6 +68,7 @@ struct Run {
   bool finite_every_row = true;
   std::int64_t rows_checked = 0;
   std::vector<std::uint8_t> bond_state;  // at the end
+  lpm::app::Model model;                 // as built (bond states are those of the end)
 };
 
 bool finite_row(const lpm::io::HistoryRow& r) {
@@ -105,6 +106,7 @@ Run run(const json& scene, const std::string& name, int threads = 2) {
     if (model.boundary.groups[g].name == "right" || model.boundary.groups[g].name == "top")
       out.right = static_cast<int>(g);
   out.bond_state = model.bonds.state;
+  out.model = model;
   fs::remove_all(options.output_directory);
   return out;
 }
@@ -151,23 +153,34 @@ TEST_CASE(
   CHECK(r.finite_every_row);
 }
 
-TEST_CASE("UD 90 coupon, strength criterion: transverse bonds break first, peak stress near Yt") {
-  // 1 × 4 × 2 mm, R = 0.0625 (4096 particles): the lattice's transverse modulus is 2.4 % below
-  // E2 at this size (free-surface layers), and the first bonds break at the loaded ends' free
-  // surfaces, so the peak is measured at -6.1 %: the 5 % needs a finer lattice.
+TEST_CASE(
+    "UD 90 coupon, strength criterion: peak stress within 5 % of Yt, transverse bonds first") {
+  // 1 × 4 × 2 mm, R = 0.0625 (4096 particles). The loaded end layers and their neighbours are a
+  // no-fail zone (tabs): without it the first bonds break where the prescribed end face meets the
+  // free surfaces, 4 % below Yt/E2, a grip artefact as in a real coupon failing at its tabs.
   auto scene = coupon(0.0625, 1.0, 4.0, {{90, 2.0}}, 0.01, 20);
   scene["failure"]["stop_at_load_fraction"] = 0.97;
+  scene["failure"]["no_fail"] = {{{"face", "x-"}, {"layers", 2}}, {{"face", "x+"}, {"layers", 2}}};
   const auto r = run(scene, "ud90");
   const double peak_stress = peak_force(r) / (4.0 * 2.0);
   MESSAGE("UD 90: peak " << peak_stress << " MPa vs Yt " << Yt << " ("
                          << 100 * (peak_stress / Yt - 1) << " %), " << r.history.size() << " rows, "
                          << r.summary.broken_bonds << " bonds");
-  CHECK(peak_stress / Yt - 1 > -0.08);
-  CHECK(peak_stress / Yt - 1 < 0.02);
+  CHECK(std::abs(peak_stress / Yt - 1) < 0.05);
   const auto first = first_break_row(r);
   REQUIRE(first < r.history.size());
   CHECK(r.history[first].broken_by_group[1] > 0);  // matrix (transverse) bonds
   CHECK(r.history[first].broken_by_group[0] == 0);
+  // The crack is in the gauge: no bond with an end in the no-fail zone (2 layers per end) broke.
+  const auto& m = r.model;
+  std::int64_t broken_in_zone = 0;
+  for (std::size_t i = 0; i < m.particles.size(); ++i) {
+    const int k = m.particles.site[3 * i];
+    if (k >= 2 && k < m.grid.nx - 2) continue;
+    for (std::uint32_t b = m.bonds.row_begin[i]; b < m.bonds.row_begin[i + 1]; ++b)
+      broken_in_zone += r.bond_state[b] != lpm::bonds::kIntact;
+  }
+  CHECK(broken_in_zone == 0);
   CHECK(r.symmetric_every_row);
   CHECK(r.finite_every_row);
 }

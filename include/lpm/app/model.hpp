@@ -29,6 +29,8 @@ struct Model {
   bonds::BondTable bonds;
   bonds::BondConstants constants;
   loading::Boundary boundary;
+  std::vector<std::uint8_t>
+      no_fail;  // per particle: 1 = inside a failure.no_fail region (or empty)
   std::vector<std::string> warnings;
 
   double particle_volume() const { return 8.0 * grid.radius * grid.radius * grid.radius; }

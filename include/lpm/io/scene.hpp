@@ -114,6 +114,8 @@ struct FailureControl {
   double stop_at_load_fraction = 0.0;  // stop once the load falls below this fraction of the peak
   double scatter = 0.0;                // coefficient of variation of critical stretches
   std::uint64_t seed = 1;
+  // Regions whose bonds never break (grips/tabs): a bond with either end inside keeps holding.
+  std::vector<RegionSpec> no_fail;
 };
 
 /// A set of particles whose displacement and stress are written as profiles/<name>.csv at the
