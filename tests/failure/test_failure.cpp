@@ -344,3 +344,49 @@ TEST_CASE(
   }
   CHECK(std::abs(peaks[1] / peaks[0] - 1) < 0.02);
 }
+
+TEST_CASE(
+    "energy criterion: the fracture energy of a pre-cracked specimen changes < 10 % between R and "
+    "R/2") {
+  // The DCB above at R = 0.25 (2 layers per arm, 320 particles) and R = 0.125 (2 560), opened to
+  // ±0.3 mm: the crack grows stably, so the energy dissipated, W − U (external work minus the
+  // strain energy left), per unit of new crack area is the lattice's fracture energy. The area is
+  // counted from the broken normal (±z) interface bonds, 4R² each. THEORY §9's s_c ∝ R^-½ is what
+  // should make it independent of R. (An edge-notched tension coupon is not used: its crack runs
+  // unstably, and what it dissipates is the elastic energy stored at a peak that depends on how
+  // well the notch tip is resolved — docs/failure.md.)
+  const double a = 10, L = 20, b = 1, h = 1, G1c = 0.21;
+  std::vector<double> fracture_energy, dissipated;
+  for (const double R : {0.25, 0.125}) {
+    auto scene = dcb(R, a, L, b, h, 0.3, 30, G1c);
+    scene["failure"]["stop_at_load_fraction"] = 0.0;
+    const auto r = run(scene, "dcb_energy" + std::to_string(R));
+    const auto& m = r.model;
+    std::int64_t normal_broken = 0;  // bond ends
+    for (std::size_t i = 0; i < m.particles.size(); ++i)
+      for (std::uint32_t bd = m.bonds.row_begin[i]; bd < m.bonds.row_begin[i + 1]; ++bd) {
+        const auto j = static_cast<std::size_t>(m.bonds.neighbour[bd]);
+        const auto& dir = lpm::bonds::kDirections[m.bonds.direction[bd]];
+        if (m.particles.ply[i] != m.particles.ply[j] && dir.dx == 0 && dir.dy == 0 &&
+            r.bond_state[bd] != lpm::bonds::kIntact)
+          ++normal_broken;
+      }
+    const double area = 0.5 * static_cast<double>(normal_broken) * 4 * R * R;
+    const auto& last = r.history.back();
+    const double W_minus_U = last.external_work - last.strain_energy;
+    REQUIRE(area > 0.2 * a * b);  // the crack grew by at least a fifth of the pre-crack length
+    fracture_energy.push_back(W_minus_U / area);
+    dissipated.push_back(W_minus_U);
+    MESSAGE("DCB R = " << R << ": new crack area " << area << " mm², W − U " << W_minus_U
+                       << " N·mm, fracture energy " << fracture_energy.back() << " N/mm ("
+                       << fracture_energy.back() / G1c << " G1c), " << r.history.size() << " rows, "
+                       << r.summary.broken_bonds << " bonds");
+    CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
+    CHECK(r.symmetric_every_row);
+    CHECK(r.finite_every_row);
+  }
+  MESSAGE("fracture energy R/2 vs R: " << 100 * (fracture_energy[1] / fracture_energy[0] - 1)
+                                       << " %; W − U at the same opening: "
+                                       << 100 * (dissipated[1] / dissipated[0] - 1) << " %");
+  CHECK(std::abs(fracture_energy[1] / fracture_energy[0] - 1) < 0.10);
+}
