@@ -12,8 +12,9 @@ namespace lpm::app {
 std::size_t estimate_memory_bytes(std::size_t sites) {
   // Per particle: site (12) + position (24) + ply (1) + boundary (3 + 48) + solver state
   // (u, u_prev, v, f, r, r_prev, mass: 7 × 24) + shell sums (32); per bond end (18 per particle):
-  // neighbour (4) + direction (1) + state (1) + critical stretch (8). Plus ~20 % for set-up.
-  const double per_particle = 12 + 24 + 1 + 51 + 7 * 24 + 32 + 18 * (4 + 1 + 1 + 8);
+  // neighbour (4) + direction (1) + state (1) + surface weight (1) + critical stretch (8). Plus
+  // ~20 % for set-up.
+  const double per_particle = 12 + 24 + 1 + 51 + 7 * 24 + 32 + 18 * (4 + 1 + 1 + 1 + 8);
   return static_cast<std::size_t>(1.2 * per_particle * static_cast<double>(sites));
 }
 
@@ -136,6 +137,14 @@ Model build_model(const io::Scene& scene) {
   model.bonds = bonds::build_bonds(model.grid, model.particles, scene.cutouts);
   model.constants = bonds::make_bond_constants(scene.radius, springs, angles);
   model.boundary = loading::make_boundary(scene.groups, model.grid, model.particles);
+  if (scene.surface_correction) {
+    std::vector<std::uint8_t> prescribed_axes(model.particles.size(), 0);
+    for (std::size_t i = 0; i < model.particles.size(); ++i)
+      for (int a = 0; a < 3; ++a)
+        if (model.boundary.dof_kind[3 * i + a] == loading::kPrescribed)
+          prescribed_axes[i] |= static_cast<std::uint8_t>(1 << a);
+    bonds::apply_surface_correction(model.bonds, model.grid, model.particles, prescribed_axes);
+  }
   for (std::size_t k = 0; k < scene.failure.no_fail.size(); ++k) {
     const auto members =
         loading::select_region(scene.failure.no_fail[k], model.grid, model.particles);

@@ -104,6 +104,38 @@ BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& p
   return table;
 }
 
+void apply_surface_correction(BondTable& bonds, const lattice::Grid& grid,
+                              const lattice::ParticleStore& particles,
+                              const std::vector<std::uint8_t>& prescribed_axes) {
+  const std::size_t n = particles.size();
+  const long nx = grid.nx, ny = grid.ny, nz = grid.nz;
+  // Which sites hold a particle (holes remove some).
+  std::vector<std::uint8_t> occupied(static_cast<std::size_t>(nx * ny * nz), 0);
+  auto site_index = [&](long x, long y, long z) {
+    return static_cast<std::size_t>((z * ny + y) * nx + x);
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    occupied[site_index(particles.site[3 * i], particles.site[3 * i + 1],
+                        particles.site[3 * i + 2])] = 1;
+  bonds.weight.assign(bonds.num_bond_ends(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
+      const auto& dir = kDirections[bonds.direction[b]];
+      const long x = particles.site[3 * i] - dir.dx, y = particles.site[3 * i + 1] - dir.dy,
+                 z = particles.site[3 * i + 2] - dir.dz;
+      const bool inside = x >= 0 && x < nx && y >= 0 && y < ny && z >= 0 && z < nz;
+      if (inside && occupied[site_index(x, y, z)]) continue;
+      const std::uint8_t axes = prescribed_axes.empty() ? 0 : prescribed_axes[i];
+      const std::uint8_t bond_axes = static_cast<std::uint8_t>(
+          (dir.dx != 0 ? 1 : 0) | (dir.dy != 0 ? 2 : 0) | (dir.dz != 0 ? 4 : 0));
+      if (axes & bond_axes) continue;
+      bonds.weight[b] |= 1;
+    }
+  }
+  for (std::uint32_t b = 0; b < bonds.num_bond_ends(); ++b)
+    if (bonds.weight[bonds.mate(b)] & 1) bonds.weight[b] |= 2;
+}
+
 std::size_t count_pairs(const BondTable& bonds) {
   std::size_t intact = 0;
   for (auto s : bonds.state) intact += (s == kIntact);

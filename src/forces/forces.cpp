@@ -24,6 +24,7 @@ LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply,
   v.state = bonds.state.data();
   v.ply = ply;
   v.constants = &constants;
+  v.weight = bonds.weight.empty() ? nullptr : bonds.weight.data();
   return v;
 }
 
@@ -55,8 +56,9 @@ inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, doub
   const std::size_t row_j = static_cast<std::size_t>(v.ply[j]) * kNumDirections + d;
   const double* Si = &sums[kShellSumStride * i + 2 * s];
   const double* Sj = &sums[kShellSumStride * j + 2 * s];
-  return bond_tension(c.k[row_i], c.k[row_j], c.T[row_i], c.T[row_j], elongation, Si[0], Si[1],
-                      Sj[0], Sj[1]);
+  const double wi = self_weight(v, b), wj = mate_weight(v, b);
+  return bond_tension(wi * c.k[row_i], wj * c.k[row_j], wi * c.T[row_i], wj * c.T[row_j],
+                      elongation, Si[0], wi * Si[1], Sj[0], wj * Sj[1]);
 }
 
 }  // namespace
@@ -100,7 +102,7 @@ void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, doubl
     for (std::uint32_t b = v.row_begin[i]; b < end; ++b) {
       if (v.state[b] != kIntact) continue;
       const int d = v.direction[b];
-      const double half = half_of(i, b, d);
+      const double half = self_weight(v, b) * half_of(i, b, d);
       const int s = dt.shell[d];
       acc[2 * s] += half;
       acc[2 * s + 1] += Ti[d] * half;
@@ -115,7 +117,7 @@ void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, doubl
 // the out-of-order core overlaps the square roots and divisions of consecutive ends; a variant that
 // staged the row into local arrays and ran sqrtpd/divpd on pairs of ends (SSE2) executed more
 // instructions and was measured slower (docs/performance.md, "Optimisation log").
-template <bool Nonlocal>
+template <bool Nonlocal, bool Weighted>
 inline void particle_force(const LatticeView& v, const DirectionTable& dt,
                            const double* __restrict u, const double* __restrict sums, std::size_t i,
                            double* __restrict f) {
@@ -125,6 +127,7 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
   const std::int32_t* __restrict neighbour = v.neighbour;
   const std::uint8_t* __restrict direction = v.direction;
   const std::uint8_t* __restrict state = v.state;
+  const std::uint8_t* __restrict weight = v.weight;
   const double* __restrict ki = k + static_cast<std::size_t>(ply[i]) * kNumDirections;
   const double* __restrict Ti = T + static_cast<std::size_t>(ply[i]) * kNumDirections;
   const double uix = u[3 * i], uiy = u[3 * i + 1], uiz = u[3 * i + 2];
@@ -142,7 +145,18 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
     const double elongation = length - dt.rest[d];
     const double* __restrict kj = k + static_cast<std::size_t>(ply[j]) * kNumDirections;
     double F;
-    if constexpr (Nonlocal) {
+    if constexpr (Weighted) {
+      const double wi = 1.0 + (weight[b] & 1), wj = 1.0 + ((weight[b] >> 1) & 1);
+      if constexpr (Nonlocal) {
+        const int s = dt.shell[d];
+        const double* Sj = &sums[kShellSumStride * j + 2 * s];
+        const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
+        F = bond_tension(wi * ki[d], wj * kj[d], wi * Ti[d], wj * Tj[d], elongation, Si[2 * s],
+                         wi * Si[2 * s + 1], Sj[0], wj * Sj[1]);
+      } else {
+        F = local_tension(wi * ki[d], wj * kj[d], elongation);
+      }
+    } else if constexpr (Nonlocal) {
       const int s = dt.shell[d];
       const double* Sj = &sums[kShellSumStride * j + 2 * s];
       const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
@@ -161,7 +175,7 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
   f[3 * i + 2] = fz;
 }
 
-template <bool Nonlocal>
+template <bool Nonlocal, bool Weighted>
 void force_pass(const LatticeView& v, const double* u, const double* sums, double* f,
                 const BlockEpilogue* epilogue) {
   const DirectionTable dt = direction_table(*v.constants);
@@ -173,7 +187,7 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
   for (std::ptrdiff_t blk = 0; blk < blocks; ++blk) {
     const std::size_t lo = static_cast<std::size_t>(blk) * core::kReductionBlock;
     const std::size_t hi = std::min(n, lo + core::kReductionBlock);
-    for (std::size_t i = lo; i < hi; ++i) particle_force<Nonlocal>(v, dt, u, sums, i, f);
+    for (std::size_t i = lo; i < hi; ++i) particle_force<Nonlocal, Weighted>(v, dt, u, sums, i, f);
     if (epilogue && epilogue->call) epilogue->call(epilogue->context, lo, hi);
   }
 }
@@ -181,6 +195,7 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
 // Pass 1 written out (not through accumulate_shell_sums' callback): with the view's arrays in
 // restrict-qualified locals the compiler keeps them in registers instead of reloading them through
 // the closure after every store to the accumulators.
+template <bool Weighted>
 void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* __restrict sums) {
   const DirectionTable dt = direction_table(*v.constants);
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
@@ -190,6 +205,7 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
   const std::uint8_t* __restrict direction = v.direction;
   const std::uint8_t* __restrict state = v.state;
   const std::uint8_t* __restrict ply = v.ply;
+  const std::uint8_t* __restrict weight = v.weight;
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -204,7 +220,8 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
       const double rx = dt.ox[d] + (u[3 * j] - uix);
       const double ry = dt.oy[d] + (u[3 * j + 1] - uiy);
       const double rz = dt.oz[d] + (u[3 * j + 2] - uiz);
-      const double half = 0.5 * (std::sqrt(rx * rx + ry * ry + rz * rz) - dt.rest[d]);
+      double half = 0.5 * (std::sqrt(rx * rx + ry * ry + rz * rz) - dt.rest[d]);
+      if constexpr (Weighted) half *= 1.0 + (weight[b] & 1);
       const int sh = dt.shell[d];
       acc[2 * sh] += half;
       acc[2 * sh + 1] += Ti[d] * half;
@@ -215,26 +232,41 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
 
 void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
                  const BlockEpilogue* epilogue, bool zero_sums) {
+  const bool weighted = v.weight != nullptr;
   if (v.constants->nonlocal) {
-    shell_sums_pass(v, u, sums);
-    force_pass<true>(v, u, sums, f, epilogue);
+    if (weighted) {
+      shell_sums_pass<true>(v, u, sums);
+      force_pass<true, true>(v, u, sums, f, epilogue);
+    } else {
+      shell_sums_pass<false>(v, u, sums);
+      force_pass<true, false>(v, u, sums, f, epilogue);
+    }
   } else {
     // Every T is zero (Cauchy material): W = 0 and S never multiplies anything, so pass 1 is
     // skipped; zero sums keep the energy and stress formulas exact.
     if (zero_sums) std::fill(sums, sums + kShellSumStride * v.num_particles, 0.0);
-    force_pass<false>(v, u, sums, f, epilogue);
+    if (weighted)
+      force_pass<false, true>(v, u, sums, f, epilogue);
+    else
+      force_pass<false, false>(v, u, sums, f, epilogue);
   }
 }
 
 }  // namespace
 
 void compute_shell_sums(const LatticeView& v, const double* u, double* sums) {
-  shell_sums_pass(v, u, sums);
+  if (v.weight)
+    shell_sums_pass<true>(v, u, sums);
+  else
+    shell_sums_pass<false>(v, u, sums);
 }
 
 void compute_internal_forces(const LatticeView& v, const double* u, const double* sums, double* f) {
   // The general kernel: it reads the shell sums it is given, whatever the constants say.
-  force_pass<true>(v, u, sums, f, nullptr);
+  if (v.weight)
+    force_pass<true, true>(v, u, sums, f, nullptr);
+  else
+    force_pass<true, false>(v, u, sums, f, nullptr);
 }
 
 void internal_forces(const LatticeView& v, const double* u, double* sums, double* f) {
@@ -255,7 +287,7 @@ inline double energy_of(const LatticeView& v, std::size_t i, const double* u, co
     if (v.state[b] != kIntact) continue;
     const int d = v.direction[b];
     const double half = 0.5 * geometry(v, i, b, u).elongation;
-    local[kDirections[d].shell] += c.k[ply_row + d] * half * half;
+    local[kDirections[d].shell] += self_weight(v, b) * c.k[ply_row + d] * half * half;
   }
   const double* S = &sums[kShellSumStride * i];
   return shell_energy(local[0], S[0], S[1]) + shell_energy(local[1], S[2], S[3]);

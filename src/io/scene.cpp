@@ -505,6 +505,7 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
   {
     JsonObject lattice = top.object("lattice");
     scene.radius = lattice.positive("radius");
+    scene.surface_correction = lattice.boolean("surface_correction", false);
     lattice.finish();
   }
 

@@ -20,6 +20,10 @@ struct BondTable {
   std::vector<std::int32_t> neighbour;
   std::vector<std::uint8_t> direction;  // index into kDirections
   std::vector<std::uint8_t> state;      // kIntact / kBroken; both ends always agree
+  // Surface correction weights (empty = none): bit 0 set = this end counts twice, bit 1 = the mate
+  // end does (so a kernel reads both from its own row). Fixed at build time: cracks never change
+  // it.
+  std::vector<std::uint8_t> weight;
 
   std::size_t num_bond_ends() const { return neighbour.size(); }
   /// Index of the bond end at particle j = neighbour[b] that points back to i (the "mate").
@@ -30,6 +34,18 @@ struct BondTable {
 /// bonds whose segment crosses a notch. Rows are sorted by direction (deterministic).
 BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& particles,
                       const std::vector<io::CutoutSpec>& cutouts);
+
+/// Surface correction: a bond end b at particle i (direction d) counts twice when the lattice site
+/// at x_i − ξ_d, the collinear opposite neighbour, is off the specimen or removed by a hole. Under
+/// a homogeneous strain every such particle then has the bulk energy density (each missing bond is
+/// replaced by its collinear twin, which has the same elongation), so flat free faces neither
+/// soften nor relax. Not compensated: bonds removed by notches or delaminations (pre-cracks), and
+/// bond ends of a particle whose displacement is prescribed along an axis the bond has a component
+/// on (`prescribed_axes` bit a, one byte per particle; e.g. a grip face): there the twin would act
+/// in series with the load path and stiffen it (a grip particle's outer half-cell is in the grip).
+void apply_surface_correction(BondTable& bonds, const lattice::Grid& grid,
+                              const lattice::ParticleStore& particles,
+                              const std::vector<std::uint8_t>& prescribed_axes);
 
 /// Number of bonds (pairs) a notch removes, for the summary.
 std::size_t count_pairs(const BondTable& bonds);

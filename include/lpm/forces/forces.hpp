@@ -19,7 +19,17 @@ struct LatticeView {
   const std::uint8_t* state = nullptr;
   const std::uint8_t* ply = nullptr;
   const bonds::BondConstants* constants = nullptr;
+  const std::uint8_t* weight = nullptr;  // surface-correction bits per bond end, or null (all 1)
 };
+
+/// Weight of bond end b at its own particle and at its mate (1, or 2 under the surface
+/// correction): every constant of an end and its contribution to the shell sums scale with it.
+inline double self_weight(const LatticeView& v, std::uint32_t b) {
+  return v.weight ? 1.0 + (v.weight[b] & 1) : 1.0;
+}
+inline double mate_weight(const LatticeView& v, std::uint32_t b) {
+  return v.weight ? 1.0 + ((v.weight[b] >> 1) & 1) : 1.0;
+}
 
 LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply,
                       std::size_t num_particles, const bonds::BondConstants& constants);
