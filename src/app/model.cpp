@@ -174,6 +174,12 @@ std::string describe_model(const Model& m) {
   out << "bonds      " << bonds::count_pairs(m.bonds) << " (" << m.bonds.num_bond_ends()
       << " bond ends)" << (m.constants.nonlocal ? "" : "; every T = 0: nonlocal pass skipped")
       << "\n";
+  if (!m.bonds.weight.empty()) {
+    std::size_t doubled = 0;
+    for (auto w : m.bonds.weight) doubled += (w & 1);
+    out << "surface    correction on: " << doubled
+        << " bond ends stand in for their missing collinear twin\n";
+  }
   out << "memory     about " << std::fixed << std::setprecision(1)
       << static_cast<double>(estimate_memory_bytes(m.particles.size())) / (1 << 20) << " MiB\n"
       << std::defaultfloat;

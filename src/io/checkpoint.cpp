@@ -93,6 +93,7 @@ std::uint64_t model_fingerprint(const app::Model& m) {
   f.add(m.bonds.row_begin);
   f.add(m.bonds.neighbour);
   f.add(m.bonds.direction);
+  if (!m.bonds.weight.empty()) f.add(m.bonds.weight);  // surface correction (absent = none)
   f.add(m.constants.k);
   f.add(m.constants.T);
   f.add_bytes(m.constants.rest_length, sizeof m.constants.rest_length);

@@ -1,0 +1,80 @@
+// What the surface correction (lattice.surface_correction) buys on a whole run: a coarse UD 90°
+// coupon (4 × 8 particle layers across its section) loses 14 % of its transverse modulus to the
+// free-surface layers; with the correction its modulus is that of the material. The reference is
+// E2 itself (uniaxial stress between roller grips), nothing taken from the engine.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "lpm/app/model.hpp"
+#include "lpm/app/simulation.hpp"
+#include "lpm/io/scene.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double coupon_modulus(bool correction) {
+  const double R = 0.0625, L = 5.0, W = 1.0, T = 0.5, h = 2 * R, pull = 0.005;
+  nlohmann::json scene = {
+      {"title", "ud90 modulus"},
+      {"units", "mm-N-MPa"},
+      {"lattice", {{"radius", R}, {"surface_correction", correction}}},
+      {"materials",
+       {{"m",
+         {{"E1", 171420},
+          {"E2", 9080},
+          {"E3", 9080},
+          {"G12", 5290},
+          {"G13", 5290},
+          {"G23", 3500},
+          {"nu12", 0.32},
+          {"nu13", 0.32},
+          {"nu23", 0.30}}}}},
+      {"laminate", {{"plies", {{{"material", "m"}, {"angle", 90}, {"thickness", T}}}}}},
+      {"specimen", {{"length", L}, {"width", W}}},
+      {"boundary",
+       {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
+        {{"name", "pin_z"}, {"region", {{"box", {{0, 0, 0}, {h, W, h / 2}}}}}, {"fix", {"z"}}},
+        {{"name", "pin_y"},
+         {"region", {{"box", {{0, W / 2 - h, 0}, {h, W / 2, T}}}}},
+         {"fix", {"y"}}},
+        {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", pull}}}}}},
+      {"solver", {{"tolerance", 1e-8}}},
+      {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
+  auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), "ud90_modulus.json"));
+  lpm::app::RunOptions options;
+  options.output_directory =
+      fs::temp_directory_path() /
+      ("lpm_surface_" + std::to_string(correction) + "_" + std::to_string(::getpid()));
+  options.quiet = true;
+  options.threads = 2;
+  lpm::app::Simulation sim(model, options);
+  sim.run();
+  int right = -1;
+  for (std::size_t g = 0; g < model.boundary.groups.size(); ++g)
+    if (model.boundary.groups[g].name == "right") right = static_cast<int>(g);
+  REQUIRE(right >= 0);
+  const auto& row = sim.history().back();
+  const double force = row.group_values[6 * right + 3], ux = row.group_values[6 * right + 0];
+  fs::remove_all(options.output_directory);
+  const double gauge = L - 2 * R;  // between the centres of the end layers
+  return force / (W * T) / (ux / gauge);
+}
+
+}  // namespace
+
+TEST_CASE("surface correction: a coarse UD 90 coupon has the material's transverse modulus") {
+  const double E2 = 9080;
+  const double plain = coupon_modulus(false), corrected = coupon_modulus(true);
+  MESSAGE("UD 90 coupon, 4 x 8 layers across: E "
+          << plain << " (" << 100 * (plain / E2 - 1) << " %) without, " << corrected << " ("
+          << 100 * (corrected / E2 - 1) << " %) with the surface correction");
+  CHECK(plain / E2 - 1 < -0.10);  // the free-surface layers are soft
+  CHECK(std::abs(corrected / E2 - 1) < 0.015);
+}
