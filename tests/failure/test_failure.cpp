@@ -238,6 +238,7 @@ namespace {
 
 /// Double-cantilever beam: two 0° arms of thickness h, width b, pre-crack of length a in the
 /// mid-plane (a delamination cut-out), the arms' ends opened by ±delta, the far end held in x, y.
+/// Surface correction on (the side faces cut the crack front).
 json dcb(double R, double a, double L, double b, double h, double delta, int increments,
          double G1c) {
   const double s = 2 * R;
@@ -246,7 +247,7 @@ json dcb(double R, double a, double L, double b, double h, double delta, int inc
   return {
       {"title", "dcb"},
       {"units", "mm-N-MPa"},
-      {"lattice", {{"radius", R}}},
+      {"lattice", {{"radius", R}, {"surface_correction", true}}},
       {"materials", {{"m", m}}},
       {"laminate",
        {{"plies",
@@ -302,11 +303,10 @@ TEST_CASE(
   CHECK(std::abs(C / C_beam - 1) < 0.10);
   // Only interface bonds break: the crack runs along the pre-crack plane.
   CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
-  // Measured −19 % against the corrected value (the lattice's effective toughness with the
-  // energy calibration of THEORY §9 and the cleavage rule is ≈ 0.65 G1c): the 15 % is not
-  // met.
-  CHECK(P_max / P_beam - 1 > -0.25);
-  CHECK(P_max / P_beam - 1 < 0.15);
+  // With the surface correction (lattice.surface_correction: the crack front's bonds at the side
+  // faces count fully) the lattice's fracture energy is 0.75 G1c at this resolution; without it
+  // 0.66 G1c and the critical load 19.5 % low (docs/failure.md).
+  CHECK(std::abs(P_max / P_beam - 1) < 0.15);
   // The crack grows stably after the peak: the load falls while the opening grows.
   CHECK(r.history.back().group_values[6 * r.right + 5] < P_max);
   CHECK(r.symmetric_every_row);
@@ -345,48 +345,67 @@ TEST_CASE(
   CHECK(std::abs(peaks[1] / peaks[0] - 1) < 0.02);
 }
 
+namespace {
+
+/// Edge-notched UD 0° coupon opened like a compact-tension specimen: L × W × T, a notch of length a
+/// from the x = 0 edge along y = W/2 (through the thickness), the arms' end columns pulled apart in
+/// y by ±delta, the far end held in x and y. The crack runs parallel to the fibres (mode I,
+/// matrix): stable under displacement control, unlike a notched coupon in tension.
+json compact_tension(double R, double delta, int increments) {
+  const double L = 4, W = 2, T = 0.5, a = 1.5, h = 2 * R;
+  const json energy = {{"criterion", "energy"}, {"G1c", 0.21}, {"G2c", 0.84}};
+  return {{"title", "compact tension"},
+          {"units", "mm-N-MPa"},
+          {"lattice", {{"radius", R}, {"surface_correction", true}}},
+          {"materials", {{"m", im7(energy)}}},
+          {"laminate", {{"plies", {{{"material", "m"}, {"angle", 0}, {"thickness", T}}}}}},
+          {"specimen",
+           {{"length", L},
+            {"width", W},
+            {"cutouts", {{{"type", "notch"}, {"from", {0, W / 2}}, {"to", {a, W / 2}}}}}}},
+          {"boundary",
+           {{{"name", "top"},
+             {"region", {{"box", {{0, W / 2, 0}, {h, W, T}}}}},
+             {"displacement", {{"y", delta}}}},
+            {{"name", "bottom"},
+             {"region", {{"box", {{0, 0, 0}, {h, W / 2, T}}}}},
+             {"displacement", {{"y", -delta}}}},
+            {{"name", "far"}, {"region", {{"face", "x+"}}}, {"fix", {"x", "y"}}},
+            {{"name", "pin"}, {"region", {{"box", {{L - h, 0, 0}, {L, h, h}}}}}, {"fix", {"z"}}}}},
+          {"loading", {{"increments", increments}}},
+          {"failure", {{"enabled", true}, {"max_rebalances", 2000}}},
+          {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
+}
+
+}  // namespace
+
 TEST_CASE(
-    "energy criterion: the fracture energy of a pre-cracked specimen changes < 10 % between R and "
-    "R/2") {
-  // The DCB above at R = 0.25 (2 layers per arm, 320 particles) and R = 0.125 (2 560), opened to
-  // ±0.3 mm: the crack grows stably, so the energy dissipated, W − U (external work minus the
-  // strain energy left), per unit of new crack area is the lattice's fracture energy. The area is
-  // counted from the broken normal (±z) interface bonds, 4R² each. THEORY §9's s_c ∝ R^-½ is what
-  // should make it independent of R. (An edge-notched tension coupon is not used: its crack runs
-  // unstably, and what it dissipates is the elastic energy stored at a peak that depends on how
-  // well the notch tip is resolved — docs/failure.md.)
-  const double a = 10, L = 20, b = 1, h = 1, G1c = 0.21;
-  std::vector<double> fracture_energy, dissipated;
-  for (const double R : {0.25, 0.125}) {
-    auto scene = dcb(R, a, L, b, h, 0.3, 30, G1c);
-    scene["failure"]["stop_at_load_fraction"] = 0.0;
-    const auto r = run(scene, "dcb_energy" + std::to_string(R));
-    const auto& m = r.model;
-    std::int64_t normal_broken = 0;  // bond ends
-    for (std::size_t i = 0; i < m.particles.size(); ++i)
-      for (std::uint32_t bd = m.bonds.row_begin[i]; bd < m.bonds.row_begin[i + 1]; ++bd) {
-        const auto j = static_cast<std::size_t>(m.bonds.neighbour[bd]);
-        const auto& dir = lpm::bonds::kDirections[m.bonds.direction[bd]];
-        if (m.particles.ply[i] != m.particles.ply[j] && dir.dx == 0 && dir.dy == 0 &&
-            r.bond_state[bd] != lpm::bonds::kIntact)
-          ++normal_broken;
-      }
-    const double area = 0.5 * static_cast<double>(normal_broken) * 4 * R * R;
+    "energy criterion: the energy a notched coupon dissipates changes < 10 % between R and R/2") {
+  // The compact-tension coupon above (4 × 2 × 0.5 mm, notch 1.5 mm) at R = 0.125 (256 particles,
+  // 2 layers through the thickness) and R = 0.0625 (2 048), opened to ±0.03 mm: the crack has run
+  // about two thirds of the ligament. Compared: the energy dissipated, W − U (external work minus
+  // the strain energy left), and the same per unit of new crack area (broken matrix bonds × 4R²),
+  // i.e. the lattice's fracture energy. THEORY §9's s_c ∝ R^-½ is what makes them independent of R.
+  std::vector<double> dissipated, fracture_energy;
+  for (const double R : {0.125, 0.0625}) {
+    const auto r = run(compact_tension(R, 0.03, 30), "ct" + std::to_string(R));
     const auto& last = r.history.back();
-    const double W_minus_U = last.external_work - last.strain_energy;
-    REQUIRE(area > 0.2 * a * b);  // the crack grew by at least a fifth of the pre-crack length
-    fracture_energy.push_back(W_minus_U / area);
-    dissipated.push_back(W_minus_U);
-    MESSAGE("DCB R = " << R << ": new crack area " << area << " mm², W − U " << W_minus_U
-                       << " N·mm, fracture energy " << fracture_energy.back() << " N/mm ("
-                       << fracture_energy.back() / G1c << " G1c), " << r.history.size() << " rows, "
-                       << r.summary.broken_bonds << " bonds");
-    CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
+    const double area = static_cast<double>(last.broken_by_group[1]) * 4 * R * R;
+    REQUIRE(area > 0.5);  // of a 2.5 × 0.5 mm ligament
+    dissipated.push_back(last.external_work - last.strain_energy);
+    fracture_energy.push_back(dissipated.back() / area);
+    MESSAGE("compact tension R = " << R << ": W − U " << dissipated.back() << " N·mm, crack area "
+                                   << area << " mm², fracture energy " << fracture_energy.back()
+                                   << " N/mm (" << fracture_energy.back() / 0.21 << " G1c), "
+                                   << r.history.size() << " rows, " << r.summary.broken_bonds
+                                   << " bonds");
+    CHECK(last.broken_by_group[0] == 0);  // no fibre breaks: the crack runs along the fibres
     CHECK(r.symmetric_every_row);
     CHECK(r.finite_every_row);
   }
-  MESSAGE("fracture energy R/2 vs R: " << 100 * (fracture_energy[1] / fracture_energy[0] - 1)
-                                       << " %; W − U at the same opening: "
-                                       << 100 * (dissipated[1] / dissipated[0] - 1) << " %");
+  MESSAGE("R/2 vs R: dissipated " << 100 * (dissipated[1] / dissipated[0] - 1)
+                                  << " %, fracture energy "
+                                  << 100 * (fracture_energy[1] / fracture_energy[0] - 1) << " %");
+  CHECK(std::abs(dissipated[1] / dissipated[0] - 1) < 0.10);
   CHECK(std::abs(fracture_energy[1] / fracture_energy[0] - 1) < 0.10);
 }
