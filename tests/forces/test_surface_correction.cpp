@@ -1,6 +1,6 @@
-// The surface correction (lattice.surface_correction, docs/physics.md): bond ends whose particle
-// lacks the collinear opposite neighbour count twice. Checked here independently of how it is
-// implemented: forces stay the exact gradient of the energy (finite differences) and the tangent
+// The surface correction (lattice.surface_correction, docs/surface_correction.md): bond ends whose
+// particle lacks the collinear opposite neighbour count twice. Checked here independently of how it
+// is implemented: forces stay the exact gradient of the energy (finite differences) and the tangent
 // their derivative; a finite block under a homogeneous strain stores exactly the continuum energy
 // ½ ε:C:ε per volume (every particle, faces, edges and corners included), and a uniaxial stress
 // state is an equilibrium with traction-free faces. Without the correction both fail.

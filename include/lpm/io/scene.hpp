@@ -142,8 +142,9 @@ struct Scene {
   std::string title;
   Units units = Units::SI;
   double radius = 0;
-  // Surface correction (docs/physics.md): a bond end whose particle lacks the collinear opposite
-  // neighbour (free surface, hole) counts twice, so surface particles see the bulk energy density.
+  // Surface correction (docs/surface_correction.md): a bond end whose particle lacks the collinear
+  // opposite neighbour (free surface, hole) counts twice, so surface particles see the bulk energy
+  // density.
   bool surface_correction = false;
   std::vector<MaterialSpec> materials;
   std::vector<PlySpec> plies;
