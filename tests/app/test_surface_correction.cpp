@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "../support/coupon.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/io/scene.hpp"
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 double coupon_modulus(bool correction) {
-  const double R = 0.0625, L = 5.0, W = 1.0, T = 0.5, h = 2 * R, pull = 0.005;
+  const double R = 0.0625, L = 5.0, W = 1.0, T = 0.5, pull = 0.005;
   nlohmann::json scene = {
       {"title", "ud90 modulus"},
       {"units", "mm-N-MPa"},
@@ -38,13 +39,7 @@ double coupon_modulus(bool correction) {
           {"nu23", 0.30}}}}},
       {"laminate", {{"plies", {{{"material", "m"}, {"angle", 90}, {"thickness", T}}}}}},
       {"specimen", {{"length", L}, {"width", W}}},
-      {"boundary",
-       {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
-        {{"name", "pin_z"}, {"region", {{"box", {{0, 0, 0}, {h, W, h / 2}}}}}, {"fix", {"z"}}},
-        {{"name", "pin_y"},
-         {"region", {{"box", {{0, W / 2 - h, 0}, {h, W / 2, T}}}}},
-         {"fix", {"y"}}},
-        {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", pull}}}}}},
+      {"boundary", lpm::test::roller_coupon_boundary(R, W, T, pull)},
       {"solver", {{"tolerance", 1e-8}}},
       {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
   auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), "ud90_modulus.json"));

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/coupon.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/failure/failure.hpp"
@@ -41,20 +42,13 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
     stack.push_back({{"material", "m"}, {"angle", angle}, {"thickness", t}});
     T += t;
   }
-  const double h = 2 * R;
   return {{"title", "coupon"},
           {"units", "mm-N-MPa"},
           {"lattice", {{"radius", R}}},
           {"materials", {{"m", im7(failure_material)}}},
           {"laminate", {{"plies", stack}}},
           {"specimen", {{"length", L}, {"width", W}}},
-          {"boundary",
-           {{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x"}}},
-            {{"name", "pin_z"}, {"region", {{"box", {{0, 0, 0}, {h, W, h / 2}}}}}, {"fix", {"z"}}},
-            {{"name", "pin_y"},
-             {"region", {{"box", {{0, W / 2 - h, 0}, {h, W / 2, T}}}}},
-             {"fix", {"y"}}},
-            {{"name", "right"}, {"region", {{"face", "x+"}}}, {"displacement", {{"x", pull}}}}}},
+          {"boundary", lpm::test::roller_coupon_boundary(R, W, T, pull)},
           {"loading", {{"increments", increments}}},
           {"failure", {{"enabled", true}, {"max_rebalances", 2000}}},
           {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
