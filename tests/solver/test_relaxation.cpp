@@ -225,33 +225,42 @@ TEST_CASE(
   const std::string boundary =
       R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
     {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.02}, "fix": ["y", "z"]}])";
-  auto m = test::model_from(test::block_scene(24, 24, plies, boundary));
-  REQUIRE(static_cast<std::ptrdiff_t>(m.particles.size()) > core::kParallelMinParticles);
-  const std::size_t n = m.particles.size();
-  const auto field = test::random_field(3 * n, 0.01, 9);
-  std::vector<std::vector<double>> forces, results;
-  for (int threads : {1, 2}) {
-    omp_set_num_threads(threads);
-    std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
-    forces::internal_forces(m.view(), field.data(), sums.data(), f.data());
-    forces.push_back(f);
-    for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
-      solver::DynamicRelaxation relax(m.view(), m.boundary);
-      std::vector<double> u(3 * n, 0.0);
-      solver::RelaxationSettings settings;
-      settings.method = method;
-      settings.tolerance = 1e-12;
-      settings.max_iterations =
-          40;  // a fixed amount of work through every parallel loop (not converged)
-      const auto stats = relax.relax(u, 1.0, settings);
-      REQUIRE(stats.iterations >= 40);
-      results.push_back(u);
+  // With and without the surface correction (its weighted kernels are separate code paths).
+  for (const bool corrected : {false, true}) {
+    CAPTURE(corrected);
+    std::string scene = test::block_scene(24, 24, plies, boundary);
+    if (corrected)
+      scene.replace(scene.find(R"("radius": 0.5})"), 14,
+                    R"("radius": 0.5, "surface_correction": true})");
+    auto m = test::model_from(scene);
+    REQUIRE(m.bonds.weight.empty() != corrected);
+    REQUIRE(static_cast<std::ptrdiff_t>(m.particles.size()) > core::kParallelMinParticles);
+    const std::size_t n = m.particles.size();
+    const auto field = test::random_field(3 * n, 0.01, 9);
+    std::vector<std::vector<double>> forces, results;
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
+      forces::internal_forces(m.view(), field.data(), sums.data(), f.data());
+      forces.push_back(f);
+      for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
+        solver::DynamicRelaxation relax(m.view(), m.boundary);
+        std::vector<double> u(3 * n, 0.0);
+        solver::RelaxationSettings settings;
+        settings.method = method;
+        settings.tolerance = 1e-12;
+        settings.max_iterations =
+            40;  // a fixed amount of work through every parallel loop (not converged)
+        const auto stats = relax.relax(u, 1.0, settings);
+        REQUIRE(stats.iterations >= 40);
+        results.push_back(u);
+      }
     }
+    omp_set_num_threads(omp_get_num_procs());
+    CHECK(forces[0] == forces[1]);
+    CHECK(std::memcmp(results[0].data(), results[2].data(), results[0].size() * sizeof(double)) ==
+          0);  // ADR
+    CHECK(std::memcmp(results[1].data(), results[3].data(), results[1].size() * sizeof(double)) ==
+          0);  // Newton-PCG
   }
-  omp_set_num_threads(omp_get_num_procs());
-  CHECK(forces[0] == forces[1]);
-  CHECK(std::memcmp(results[0].data(), results[2].data(), results[0].size() * sizeof(double)) ==
-        0);  // ADR
-  CHECK(std::memcmp(results[1].data(), results[3].data(), results[1].size() * sizeof(double)) ==
-        0);  // Newton-PCG
 }
