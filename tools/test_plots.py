@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Self-check of tools/plot_history.py and tools/plot_damage.py (not part of CTest).
+"""Self-check of tools/plot_history.py, tools/plot_damage.py and tools/plot_dcb.py (not in CTest).
 
     tools/test_plots.py [BINARY]      # BINARY: lpm-dr (default build/release/lpm-dr)
 
@@ -25,6 +25,7 @@ TOOLS = Path(__file__).resolve().parent
 ROOT = TOOLS.parent
 HISTORY = TOOLS / "plot_history.py"
 DAMAGE = TOOLS / "plot_damage.py"
+DCB = TOOLS / "plot_dcb.py"
 
 SCENE = {
     "title": "tiny [90/0] coupon",
@@ -174,6 +175,20 @@ def main(argv: list[str]) -> int:
         data = vtus[-1].read_bytes()
         broken.write_bytes(data[: len(data) - 4000])
         run(DAMAGE, broken, expect=2, contains="truncated")
+
+        # plot_dcb: a synthetic DCB history (linear to 3 N at 0.16 mm opening, then falling)
+        dcb = work / "dcb"
+        dcb.mkdir()
+        lines = ["increment,top_uz,top_fz"]
+        for k in range(1, 21):
+            uz = 0.01 * k
+            lines.append(f"{k},{uz},{min(37.5 * uz, 3.0 * (0.08 / uz) ** 0.5 if uz > 0.08 else 37.5 * uz)}")
+        (dcb / "history.csv").write_text("\n".join(lines) + "\n")
+        run(DCB, dcb, "--png", work / "dcb.png", "--g-eff", "0.16")
+        png_ok(work / "dcb.png", "DCB against beam theory")
+        run(DCB, dcb, dcb, "--label", "one", expect=2, contains="--label")
+        run(DCB, full, expect=2, contains="top_uz")
+        run(DCB, work / "missing", expect=2, contains="output directory")
 
         check_reader(full)
     finally:
