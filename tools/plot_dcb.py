@@ -95,7 +95,7 @@ def main(argv):
     ax.plot(x, y, "k-", lw=1.5, label=f"corrected beam theory, G1c = {args.G1c:g} N/mm (χ = {chi:.2f})")
     if args.g_eff:
         x, y, _ = beam_theory(args.a, args.b, args.h, args.E11, args.E22, args.G13, args.g_eff, a_max)
-        ax.plot(x, y, "k--", lw=1.0, label=f"same at G = {args.g_eff:g} N/mm")
+        ax.plot(x, y, "k--", lw=1.0, label=f"corrected beam theory at G = {args.g_eff:g} N/mm")
     x_max = max(float(o.max()) for o, _ in runs)
     ax.set_xlim(0, 1.05 * x_max)
     ax.set_ylim(0, None)
