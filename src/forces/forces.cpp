@@ -56,9 +56,8 @@ inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, doub
   const std::size_t row_j = static_cast<std::size_t>(v.ply[j]) * kNumDirections + d;
   const double* Si = &sums[kShellSumStride * i + 2 * s];
   const double* Sj = &sums[kShellSumStride * j + 2 * s];
-  const double wi = self_weight(v, b), wj = mate_weight(v, b);
-  return bond_tension(wi * c.k[row_i], wj * c.k[row_j], wi * c.T[row_i], wj * c.T[row_j],
-                      elongation, Si[0], wi * Si[1], Sj[0], wj * Sj[1]);
+  return weighted_bond_tension(self_weight(v, b), mate_weight(v, b), c.k[row_i], c.k[row_j],
+                               c.T[row_i], c.T[row_j], elongation, Si[0], Si[1], Sj[0], Sj[1]);
 }
 
 }  // namespace
@@ -144,26 +143,21 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
     const double length = std::sqrt(rx * rx + ry * ry + rz * rz);
     const double elongation = length - dt.rest[d];
     const double* __restrict kj = k + static_cast<std::size_t>(ply[j]) * kNumDirections;
-    double F;
+    // Unweighted instantiation: w = 1 is a compile-time constant and the products fold away.
+    double wi = 1.0, wj = 1.0;
     if constexpr (Weighted) {
-      const double wi = 1.0 + (weight[b] & 1), wj = 1.0 + ((weight[b] >> 1) & 1);
-      if constexpr (Nonlocal) {
-        const int s = dt.shell[d];
-        const double* Sj = &sums[kShellSumStride * j + 2 * s];
-        const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
-        F = bond_tension(wi * ki[d], wj * kj[d], wi * Ti[d], wj * Tj[d], elongation, Si[2 * s],
-                         wi * Si[2 * s + 1], Sj[0], wj * Sj[1]);
-      } else {
-        F = local_tension(wi * ki[d], wj * kj[d], elongation);
-      }
-    } else if constexpr (Nonlocal) {
+      wi = 1.0 + (weight[b] & 1);
+      wj = 1.0 + ((weight[b] >> 1) & 1);
+    }
+    double F;
+    if constexpr (Nonlocal) {
       const int s = dt.shell[d];
       const double* Sj = &sums[kShellSumStride * j + 2 * s];
       const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
-      F = bond_tension(ki[d], kj[d], Ti[d], Tj[d], elongation, Si[2 * s], Si[2 * s + 1], Sj[0],
-                       Sj[1]);
+      F = weighted_bond_tension(wi, wj, ki[d], kj[d], Ti[d], Tj[d], elongation, Si[2 * s],
+                                Si[2 * s + 1], Sj[0], Sj[1]);
     } else {
-      F = local_tension(ki[d], kj[d], elongation);
+      F = local_tension(wi * ki[d], wj * kj[d], elongation);
     }
     const double q = F / length;
     fx += q * rx;

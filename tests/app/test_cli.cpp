@@ -7,16 +7,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "../support/cli.hpp"
 #include "../support/files.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Run {
-  int exit_code;
-  std::string out, err;
-};
 
 fs::path scratch(const std::string& name) {
   return lpm::test::scratch_dir("cli", name);
@@ -24,13 +20,9 @@ fs::path scratch(const std::string& name) {
 
 using lpm::test::slurp;
 
-Run run(const std::string& args, const fs::path& dir) {
-  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string(LPM_BINARY) + " " + args + " > " + out.string() + " 2> " + err.string();
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+using Run = lpm::test::CliRun;
+using lpm::test::quote;
+constexpr auto& run = lpm::test::run_cli;
 
 const char* kCoupon = R"({
   "title": "small cross-ply coupon",

@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "../support/cli.hpp"
 #include "../support/files.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/io/checkpoint.hpp"
@@ -36,22 +37,9 @@ fs::path scratch(const std::string& name) {
 
 using lpm::test::slurp;
 
-struct Run {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string quote(const std::string& s) {
-  return "'" + s + "'";
-}
-
-Run run(const std::string& args, const fs::path& dir) {
-  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string(LPM_BINARY) + " " + args + " > " + out.string() + " 2> " + err.string();
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+using Run = lpm::test::CliRun;
+using lpm::test::quote;
+constexpr auto& run = lpm::test::run_cli;
 
 /// Start lpm-dr in the background (stdout/stderr to files in `log_dir`).
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log_dir) {

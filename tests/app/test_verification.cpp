@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "../support/cli.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -35,24 +37,8 @@ fs::path run_scene(const std::string& name) {
   return out;
 }
 
-using Columns = std::map<std::string, std::vector<double>>;
-
-Columns read_csv(const fs::path& path) {
-  std::ifstream in(path);
-  REQUIRE(in.good());
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  std::stringstream head(line);
-  for (std::string n; std::getline(head, n, ',');) names.push_back(n);
-  Columns cols;
-  while (std::getline(in, line)) {
-    std::stringstream row(line);
-    std::size_t c = 0;
-    for (std::string v; std::getline(row, v, ','); ++c) cols[names.at(c)].push_back(std::stod(v));
-  }
-  return cols;
-}
+using lpm::test::Columns;
+using lpm::test::read_csv;
 
 // The last row of history.csv, by column name.
 std::map<std::string, double> last_history_row(const fs::path& path) {

@@ -61,8 +61,7 @@ struct Run {
   bool symmetric_every_row = true;
   bool finite_every_row = true;
   std::int64_t rows_checked = 0;
-  std::vector<std::uint8_t> bond_state;  // at the end
-  lpm::app::Model model;                 // as built (bond states are those of the end)
+  lpm::app::Model model;  // at the end of the run (bond states included)
 };
 
 bool finite_row(const lpm::io::HistoryRow& r) {
@@ -99,7 +98,6 @@ Run run(const json& scene, const std::string& name, int threads = 2) {
   for (std::size_t g = 0; g < model.boundary.groups.size(); ++g)
     if (model.boundary.groups[g].name == "right" || model.boundary.groups[g].name == "top")
       out.right = static_cast<int>(g);
-  out.bond_state = model.bonds.state;
   out.model = model;
   fs::remove_all(options.output_directory);
   return out;
@@ -172,7 +170,7 @@ TEST_CASE(
     const int k = m.particles.site[3 * i];
     if (k >= 2 && k < m.grid.nx - 2) continue;
     for (std::uint32_t b = m.bonds.row_begin[i]; b < m.bonds.row_begin[i + 1]; ++b)
-      broken_in_zone += r.bond_state[b] != lpm::bonds::kIntact;
+      broken_in_zone += m.bonds.state[b] != lpm::bonds::kIntact;
   }
   CHECK(broken_in_zone == 0);
   CHECK(r.symmetric_every_row);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/cli.hpp"
 #include "../support/files.hpp"
 #include "../support/scenes.hpp"
 #include "lpm/app/simulation.hpp"
@@ -38,22 +39,9 @@ fs::path scratch(const std::string& name) {
 
 using lpm::test::slurp;
 
-struct Run {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string quote(const fs::path& p) {
-  return "'" + p.string() + "'";
-}
-
-Run run(const std::string& args, const fs::path& dir) {
-  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string(LPM_BINARY) + " " + args + " > " + quote(out) + " 2> " + quote(err);
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+using Run = lpm::test::CliRun;
+using lpm::test::quote;
+constexpr auto& run = lpm::test::run_cli;
 
 /// Write `scene` as dir/name.json and run it (2 threads, output dir/name).
 Run run_scene(const json& scene, const fs::path& dir, const std::string& name,
@@ -65,31 +53,8 @@ Run run_scene(const json& scene, const fs::path& dir, const std::string& name,
       dir);
 }
 
-using Columns = std::map<std::string, std::vector<double>>;
-
-/// A CSV file by column name. Every value must parse as a finite number.
-Columns read_csv(const fs::path& path) {
-  std::ifstream in(path);
-  REQUIRE(in.good());
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  std::stringstream head(line);
-  for (std::string n; std::getline(head, n, ',');) names.push_back(n);
-  Columns cols;
-  while (std::getline(in, line)) {
-    std::stringstream row(line);
-    std::size_t c = 0;
-    for (std::string v; std::getline(row, v, ','); ++c) {
-      const double x = std::stod(v);  // also parses "nan"/"inf": checked next
-      INFO(path.string() << ": column " << names.at(c) << " = " << v);
-      REQUIRE(std::isfinite(x));
-      cols[names.at(c)].push_back(x);
-    }
-    REQUIRE(c == names.size());
-  }
-  return cols;
-}
+using lpm::test::Columns;
+using lpm::test::read_csv;
 
 /// Every number in a JSON document is finite (nlohmann writes NaN/Inf as null: none allowed
 /// either).

@@ -27,6 +27,15 @@ inline double bond_tension(double k_i, double k_j, double T_i, double T_j, doubl
   return local_tension(k_i, k_j, elongation) + 0.25 * (T_i * S_i + W_i + T_j * S_j + W_j);
 }
 
+/// The same with surface-correction weights w (1 or 2) at each end: every constant of an end and
+/// its shell-sum term scale with its weight (docs/surface_correction.md). w = 1 is bond_tension.
+inline double weighted_bond_tension(double w_i, double w_j, double k_i, double k_j, double T_i,
+                                    double T_j, double elongation, double S_i, double W_i,
+                                    double S_j, double W_j) {
+  return bond_tension(w_i * k_i, w_j * k_j, w_i * T_i, w_j * T_j, elongation, S_i, w_i * W_i, S_j,
+                      w_j * W_j);
+}
+
 /// Energy of one particle's shell: ½ Σ k δl² + ½ W S with δl = ΔL/2 (Σ k δl² accumulated by the
 /// caller).
 inline double shell_energy(double sum_k_half_elongation_sq, double S, double W) {
