@@ -1,0 +1,153 @@
+// The assembled stiffness (solver/stiffness.hpp) against the matrix-free tangent product and
+// against finite differences of the forces: K·v must equal the tangent applied to v, on a cross-ply
+// block with a hole, broken bonds, the surface correction and constrained DOFs.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "../support/scenes.hpp"
+#include "lpm/forces/forces.hpp"
+#include "lpm/solver/stiffness.hpp"
+
+using namespace lpm;
+
+namespace {
+
+app::Model holed_cross_ply(bool surface_correction) {
+  std::string scene = test::block_scene(
+      9, 8,
+      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
+      test::kMonitor);
+  scene.replace(
+      scene.find(R"("width": 8)"), 10,
+      R"("width": 8, "cutouts": [{"type": "hole", "center": [4.5, 4.0], "radius": 2.1}])");
+  if (surface_correction) {
+    const std::string key = R"("radius": 0.5})";
+    scene.replace(scene.find(key), key.size(), R"("radius": 0.5, "surface_correction": true})");
+  }
+  auto m = test::model_from(scene);
+  for (std::uint32_t b = 5; b < m.bonds.num_bond_ends(); b += 29) {
+    m.bonds.state[b] = bonds::kBroken;
+    m.bonds.state[m.bonds.mate(b)] = bonds::kBroken;
+  }
+  return m;
+}
+
+double max_abs(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s = std::max(s, std::abs(x));
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("assembled stiffness: K v equals the matrix-free tangent (hole, broken bonds)") {
+  for (bool corrected : {false, true}) {
+    CAPTURE(corrected);
+    const auto m = holed_cross_ply(corrected);
+    REQUIRE(corrected == !m.bonds.weight.empty());
+    const std::size_t n = m.particles.size();
+    const auto view = m.view();
+    const auto u = test::random_field(3 * n, 0.02, 21);
+    std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
+    forces::internal_forces(view, u.data(), sums.data(), f.data());
+    const auto p = test::random_field(3 * n, 1.0, 22);
+    std::vector<double> Kp(3 * n), dsums(sums.size()), Ap(3 * n);
+    forces::apply_tangent(view, u.data(), sums.data(), p.data(), dsums.data(), Kp.data());
+
+    auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
+    solver::assemble_stiffness(view, u.data(), sums.data(), nullptr, K);
+    K.multiply(p.data(), Ap.data());
+    std::vector<double> diff(3 * n);
+    for (std::size_t k = 0; k < 3 * n; ++k) diff[k] = Ap[k] - Kp[k];
+    INFO("max |K p - tangent p| = " << max_abs(diff) << ", max |tangent p| = " << max_abs(Kp));
+    CHECK(max_abs(diff) < 1e-12 * max_abs(Kp));
+
+    // Symmetric (it is the Hessian of an energy): block (i,j) = block (j,i)ᵀ.
+    double asym = 0, scale = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t b = K.row_begin[i]; b < K.row_begin[i + 1]; ++b) {
+        const auto j = static_cast<std::size_t>(K.column[b]);
+        const auto t = K.find(j, static_cast<std::int32_t>(i));
+        REQUIRE(t >= 0);
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) {
+            const double a = K.value[9 * b + 3 * r + c];
+            asym =
+                std::max(asym, std::abs(a - K.value[9 * static_cast<std::size_t>(t) + 3 * c + r]));
+            scale = std::max(scale, std::abs(a));
+          }
+      }
+    CHECK(asym < 1e-12 * scale);
+
+    // The linear material stiffness (reference geometry) is the tangent at u = 0.
+    std::vector<double> zero(3 * n, 0.0), K0p(3 * n);
+    std::vector<double> zsums(sums.size(), 0.0);
+    forces::apply_tangent(view, zero.data(), zsums.data(), p.data(), dsums.data(), K0p.data());
+    solver::assemble_stiffness(view, nullptr, nullptr, nullptr, K);
+    K.multiply(p.data(), Ap.data());
+    for (std::size_t k = 0; k < 3 * n; ++k) diff[k] = Ap[k] - K0p[k];
+    CHECK(max_abs(diff) < 1e-12 * max_abs(K0p));
+
+    // Constrained DOFs: identity rows and columns, the free block unchanged.
+    std::vector<std::uint8_t> constrained(3 * n, 0);
+    for (std::size_t k = 0; k < 3 * n; k += 7) constrained[k] = 1;
+    auto pf = p;
+    for (std::size_t k = 0; k < 3 * n; ++k)
+      if (constrained[k]) pf[k] = 0;
+    forces::apply_tangent(view, u.data(), sums.data(), pf.data(), dsums.data(), Kp.data());
+    solver::assemble_stiffness(view, u.data(), sums.data(), constrained.data(), K);
+    K.multiply(p.data(), Ap.data());
+    double worst = 0;
+    for (std::size_t k = 0; k < 3 * n; ++k)
+      worst = std::max(worst, std::abs(constrained[k] ? Ap[k] - p[k] : Ap[k] - Kp[k]));
+    CHECK(worst < 1e-12 * max_abs(Kp));
+  }
+}
+
+TEST_CASE("assembled stiffness: the tangent is the derivative of the forces (finite differences)") {
+  const auto m = holed_cross_ply(true);
+  const std::size_t n = m.particles.size();
+  const auto view = m.view();
+  const auto u = test::random_field(3 * n, 0.02, 31);
+  std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
+  forces::internal_forces(view, u.data(), sums.data(), f.data());
+  auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
+  solver::assemble_stiffness(view, u.data(), sums.data(), nullptr, K);
+  const auto p = test::random_field(3 * n, 1.0, 32);
+  std::vector<double> Ap(3 * n), fp(3 * n), fm(3 * n), sp(sums.size()), sm(sums.size());
+  K.multiply(p.data(), Ap.data());
+  const double h = 1e-6;
+  auto up = u, um = u;
+  for (std::size_t k = 0; k < 3 * n; ++k) up[k] += h * p[k], um[k] -= h * p[k];
+  forces::internal_forces(view, up.data(), sp.data(), fp.data());
+  forces::internal_forces(view, um.data(), sm.data(), fm.data());
+  double worst = 0;
+  for (std::size_t k = 0; k < 3 * n; ++k)
+    worst = std::max(worst, std::abs(-(fp[k] - fm[k]) / (2 * h) - Ap[k]));
+  INFO("max |K p - FD| = " << worst << ", max |K p| = " << max_abs(Ap));
+  CHECK(worst < 1e-6 * max_abs(Ap));
+}
+
+TEST_CASE("assembled stiffness: the local stencil is one hop and positive definite") {
+  const auto m = holed_cross_ply(false);
+  const std::size_t n = m.particles.size();
+  const auto view = m.view();
+  auto full = solver::stiffness_pattern(view, solver::Stencil::tangent);
+  auto local = solver::stiffness_pattern(view, solver::Stencil::local);
+  CHECK(local.num_blocks() < full.num_blocks());
+  for (std::size_t i = 0; i < n; ++i)
+    CHECK(local.row_begin[i + 1] - local.row_begin[i] ==
+          1 + m.bonds.row_begin[i + 1] - m.bonds.row_begin[i]);
+  solver::assemble_stiffness(view, nullptr, nullptr, nullptr, local);
+  // xᵀ K x > 0 for random x that are not rigid motions (a free block has 6 zero modes: the
+  // energy of a random field is dominated by deformation).
+  for (unsigned seed = 40; seed < 45; ++seed) {
+    const auto x = test::random_field(3 * n, 1.0, seed);
+    std::vector<double> Kx(3 * n);
+    local.multiply(x.data(), Kx.data());
+    double xKx = 0;
+    for (std::size_t k = 0; k < 3 * n; ++k) xKx += x[k] * Kx[k];
+    CHECK(xKx > 0);
+  }
+}
