@@ -19,6 +19,18 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(cxxopts REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
+# Sparse direct solver for the factor-preconditioned methods (docs/solvers.md). Debian:
+# libsuitesparse-dev (tools/setup installs it). OFF builds an engine with the matrix-free methods only.
+option(LPM_WITH_CHOLMOD "Sparse Cholesky (SuiteSparse CHOLMOD) for the newton-factor solver" ON)
+if(LPM_WITH_CHOLMOD)
+  find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+  find_library(CHOLMOD_LIBRARY cholmod)
+  if(NOT CHOLMOD_INCLUDE_DIR OR NOT CHOLMOD_LIBRARY)
+    message(FATAL_ERROR "CHOLMOD not found: install libsuitesparse-dev (tools/setup does) or "
+                        "configure with -DLPM_WITH_CHOLMOD=OFF")
+  endif()
+endif()
+
 add_library(lpm_warnings INTERFACE)
 target_compile_options(lpm_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # GCC 12's -Wrestrict misfires on std::string operator+ (GCC bug 105329); nothing else is waived.
@@ -47,6 +59,11 @@ target_include_directories(lpm SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(lpm PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
                       PRIVATE lpm_warnings)
 target_compile_definitions(lpm PUBLIC LPM_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
+if(LPM_WITH_CHOLMOD)
+  target_include_directories(lpm SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
+  target_link_libraries(lpm PRIVATE ${CHOLMOD_LIBRARY})
+  target_compile_definitions(lpm PRIVATE LPM_HAVE_CHOLMOD=1)
+endif()
 
 add_executable(lpm-dr src/app/main.cpp)
 target_link_libraries(lpm-dr PRIVATE lpm cxxopts::cxxopts lpm_warnings)

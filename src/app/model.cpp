@@ -1,5 +1,7 @@
 #include "lpm/app/model.hpp"
 
+#include "lpm/core/memory.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -19,14 +21,7 @@ std::size_t estimate_memory_bytes(std::size_t sites) {
 }
 
 std::size_t available_memory_bytes() {
-  std::ifstream meminfo("/proc/meminfo");
-  std::string key;
-  std::size_t value = 0;
-  std::string unit;
-  while (meminfo >> key >> value >> unit) {
-    if (key == "MemAvailable:") return value * 1024;
-  }
-  return 0;
+  return core::available_memory_bytes();
 }
 
 namespace {
@@ -218,7 +213,7 @@ std::string describe_model(const Model& m) {
     out << "\n";
   }
   out << "loading    " << s.increments << " increment(s); solver "
-      << (s.solver.method == io::SolverMethod::adr ? "adr" : "newton-pcg") << ", tolerance "
+      << io::solver_method_name(s.solver.method) << ", tolerance "
       << s.solver.tolerance << ", max " << s.solver.max_iterations << " iterations\n";
   out << "output     " << s.output.directory.string() << "\n";
   for (const auto& w : m.warnings) out << "warning: " << w << "\n";

@@ -27,6 +27,23 @@ std::string format_seconds(double s) {
 }
 }  // namespace
 
+solver::Method solver_method(io::SolverMethod method) {
+  switch (method) {
+    case io::SolverMethod::adr:
+      return solver::Method::adr;
+    case io::SolverMethod::newton_pcg:
+      return solver::Method::newton_pcg;
+    case io::SolverMethod::newton_factor:
+      return solver::Method::newton_factor;
+    case io::SolverMethod::automatic:
+      // The factor method refuses itself (and ADR runs) when the build has no sparse factor or
+      // the factor would not fit in half the available memory.
+      return solver::sparse_factor_available() ? solver::Method::newton_factor
+                                               : solver::Method::adr;
+  }
+  return solver::Method::adr;
+}
+
 Simulation::Simulation(Model& model, RunOptions options)
     : model_(model),
       options_(std::move(options)),
@@ -63,6 +80,11 @@ Simulation::Simulation(Model& model, RunOptions options)
     if (loaded_group_ >= 0) break;
   }
   tty_ = ::isatty(STDERR_FILENO) != 0;
+  relaxation_.on_message = [this](const std::string& text) {
+    if (options_.quiet) return;
+    if (tty_) std::fprintf(stderr, "\n");
+    std::fprintf(stderr, "%s\n", text.c_str());
+  };
 }
 
 void Simulation::restore(RunState state) {
@@ -251,6 +273,8 @@ Simulation::Outcome Simulation::advance(double lambda_target,
   auto& u = state_.displacement;
   const auto dofs = static_cast<std::ptrdiff_t>(u.size());
   const bool failure = model_.scene.failure.enabled;
+  // A factor preconditioner starts every step from the bond states at its start (bitwise restarts).
+  relaxation_.refresh_preconditioner();
   const std::size_t history_mark = state_.history.size();
   const double work_mark = state_.external_work, released_mark = state_.released_energy;
   const std::int64_t iterations_mark = state_.total_iterations;
@@ -402,8 +426,10 @@ RunSummary Simulation::run() {
   settings.tolerance = scene.solver.tolerance;
   settings.max_iterations = scene.solver.max_iterations;
   settings.stop = options_.stop_signal;
-  settings.method = scene.solver.method == io::SolverMethod::adr ? solver::Method::adr
-                                                                 : solver::Method::newton_pcg;
+  settings.method = solver_method(scene.solver.method);
+  settings.factor.stencil = scene.solver.factor_stencil == io::FactorStencil::local
+                                ? solver::Stencil::local
+                                : solver::Stencil::tangent;
 
   RunSummary summary;
   const double increment_size = 1.0 / scene.increments;

@@ -17,6 +17,20 @@ const char* units_name(Units u) {
   return u == Units::SI ? "SI" : "mm-N-MPa";
 }
 
+const char* solver_method_name(SolverMethod m) {
+  switch (m) {
+    case SolverMethod::adr:
+      return "adr";
+    case SolverMethod::newton_pcg:
+      return "newton-pcg";
+    case SolverMethod::newton_factor:
+      return "newton-factor";
+    case SolverMethod::automatic:
+      return "auto";
+  }
+  return "?";
+}
+
 double LoadDistribution::evaluate(double x, double y) const {
   constexpr double pi = 3.14159265358979323846;
   switch (profile) {
@@ -616,9 +630,16 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
 
   if (top.has("solver")) {
     JsonObject solver = top.object("solver");
-    scene.solver.method = solver.choice("method", {"adr", "newton-pcg"}, "adr") == "adr"
-                              ? SolverMethod::adr
-                              : SolverMethod::newton_pcg;
+    const std::string method =
+        solver.choice("method", {"adr", "newton-pcg", "newton-factor", "auto"}, "adr");
+    scene.solver.method = method == "adr"             ? SolverMethod::adr
+                          : method == "newton-pcg"    ? SolverMethod::newton_pcg
+                          : method == "newton-factor" ? SolverMethod::newton_factor
+                                                      : SolverMethod::automatic;
+    scene.solver.factor_stencil =
+        solver.choice("factor_stencil", {"local", "tangent"}, "local") == "local"
+            ? FactorStencil::local
+            : FactorStencil::tangent;
     scene.solver.tolerance = solver.positive("tolerance", scene.solver.tolerance);
     if (scene.solver.tolerance >= 1.0)
       solver.fail("tolerance", "a relative tolerance below 1 (e.g. 1e-6)");

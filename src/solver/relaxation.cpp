@@ -38,6 +38,7 @@ DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view,
 }
 
 void DynamicRelaxation::update_masses() {
+  factor_fresh_ = false;  // bonds changed: the factor no longer is of the current state
   // Gerschgorin bound of the stiffness row of DOF (i, α):
   //   Σ_b |e_bα| Σ_b' |∂F_b/∂ΔL_b'| · 2 Σ_β |e_b'β|
   // where b' runs over b itself and the other bonds of the same shell at both ends of b
@@ -213,16 +214,22 @@ RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_fac
                                          const ProgressCallback& progress) {
   set_prescribed(u, load_factor);
   reference_floor_ = settings.reference_floor;
-  if (settings.method == Method::newton_pcg) {
+  if (settings.method == Method::newton_pcg || settings.method == Method::newton_factor) {
     allocate_newton_work();
     RelaxationStats stats;
-    if (relax_newton_pcg(u, load_factor, settings, progress, stats)) return stats;
+    const bool done = settings.method == Method::newton_factor
+                          ? relax_newton_factor(u, load_factor, settings, progress, stats)
+                          : relax_newton_pcg(u, load_factor, settings, progress, stats);
+    if (done) return stats;
     // Negative curvature or a stalled Newton iteration: continue from where Newton got to with ADR
     // (always stable, needs no definiteness), with the rest of the iteration budget.
     auto adr = relax_adr(u, load_factor, settings, progress, stats.iterations);
     adr.newton_steps = stats.newton_steps;
     adr.newton_stalled = stats.newton_stalled;
     adr.fell_back_to_adr = true;
+    adr.factorizations = stats.factorizations;
+    adr.cg_iterations = stats.cg_iterations;
+    adr.factor_unavailable = stats.factor_unavailable;
     return adr;
   }
   return relax_adr(u, load_factor, settings, progress, 0);

@@ -100,7 +100,8 @@ inline void add_outer(double* block, double coef, const double* a, const double*
 }  // namespace
 
 void assemble_stiffness(const forces::LatticeView& v, const double* u, const double* sums,
-                        const std::uint8_t* constrained, BlockSparseMatrix& K) {
+                        const std::uint8_t* constrained, BlockSparseMatrix& K,
+                        GeometricTerm geometric) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
   const auto& c = *v.constants;
   const bool nonlocal = K.stencil == Stencil::tangent && c.nonlocal;
@@ -133,7 +134,9 @@ void assemble_stiffness(const forces::LatticeView& v, const double* u, const dou
         // Geometric stiffness (F / l)(I − e eᵀ): the bond's tension rotating with it.
         double elongation = 0;
         const double F = forces::bond_end_tension(v, i, b, u, sums, &elongation);
-        const double geo = F / (elongation + c.rest_length[s]);
+        const double geo = (geometric == GeometricTerm::tension_only && F < 0)
+                               ? 0.0
+                               : F / (elongation + c.rest_length[s]);
         for (int r = 0; r < 3; ++r)
           for (int q = 0; q < 3; ++q) {
             const double g = geo * ((r == q ? 1.0 : 0.0) - eb[r] * eb[q]);

@@ -52,7 +52,9 @@ TEST_CASE("relaxation recovers a homogeneous strain in the interior (displacemen
   for (const char* material :
        {kIM7, R"({"E": 70000, "nu": 0.33})", R"({"E": 70000, "nu": 0.25})"}) {
     CAPTURE(material);
-    for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
+    for (auto method :
+         {solver::Method::adr, solver::Method::newton_pcg, solver::Method::newton_factor}) {
+      CAPTURE(static_cast<int>(method));
       PatchProblem p(material, "90");
       solver::DynamicRelaxation relax(p.model.view(), p.model.boundary);
       std::vector<double> u(3 * p.model.particles.size(), 0.0);
@@ -96,7 +98,8 @@ TEST_CASE("iteration limit is reported, not hidden, a non-finite state is a RunE
   solver::RelaxationSettings settings;
   settings.tolerance = 1e-12;
   settings.max_iterations = 5;
-  for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
+  for (auto method :
+       {solver::Method::adr, solver::Method::newton_pcg, solver::Method::newton_factor}) {
     settings.method = method;
     std::fill(u.begin(), u.end(), 0.0);
     const auto stats = relax.relax(u, 1.0, settings);
@@ -243,7 +246,8 @@ TEST_CASE(
       std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
       forces::internal_forces(m.view(), field.data(), sums.data(), f.data());
       forces.push_back(f);
-      for (auto method : {solver::Method::adr, solver::Method::newton_pcg}) {
+      for (auto method :
+           {solver::Method::adr, solver::Method::newton_pcg, solver::Method::newton_factor}) {
         solver::DynamicRelaxation relax(m.view(), m.boundary);
         std::vector<double> u(3 * n, 0.0);
         solver::RelaxationSettings settings;
@@ -252,15 +256,17 @@ TEST_CASE(
         settings.max_iterations =
             40;  // a fixed amount of work through every parallel loop (not converged)
         const auto stats = relax.relax(u, 1.0, settings);
-        REQUIRE(stats.iterations >= 40);
+        REQUIRE((stats.iterations >= 40 || stats.converged));
         results.push_back(u);
       }
     }
     omp_set_num_threads(omp_get_num_procs());
     CHECK(forces[0] == forces[1]);
-    CHECK(std::memcmp(results[0].data(), results[2].data(), results[0].size() * sizeof(double)) ==
+    CHECK(std::memcmp(results[0].data(), results[3].data(), results[0].size() * sizeof(double)) ==
           0);  // ADR
-    CHECK(std::memcmp(results[1].data(), results[3].data(), results[1].size() * sizeof(double)) ==
+    CHECK(std::memcmp(results[1].data(), results[4].data(), results[1].size() * sizeof(double)) ==
           0);  // Newton-PCG
+    CHECK(std::memcmp(results[2].data(), results[5].data(), results[2].size() * sizeof(double)) ==
+          0);  // Newton with the factor preconditioner (its factorisation included)
   }
 }

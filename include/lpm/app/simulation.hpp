@@ -48,6 +48,9 @@ struct RunSummary {
   int stopped_by_signal = 0;
 };
 
+/// The solver method a config value stands for (`auto`: docs/solvers.md).
+solver::Method solver_method(io::SolverMethod method);
+
 class Simulation {
  public:
   Simulation(Model& model, RunOptions options);

@@ -96,10 +96,18 @@ struct GroupSpec {
 };
 
 /// newton_pcg: Newton with Jacobi-preconditioned CG on the exact tangent, ADR as fallback.
-enum class SolverMethod { adr, newton_pcg };
+/// newton_factor: the same with CG preconditioned by a sparse Cholesky factor of the stiffness.
+/// automatic: newton_factor when the build has a sparse factor and it fits in memory, else adr.
+enum class SolverMethod { adr, newton_pcg, newton_factor, automatic };
+/// Couplings of the factored preconditioner: local springs only (one hop) or the whole material
+/// stiffness (two hops).
+enum class FactorStencil { local, tangent };
+
+const char* solver_method_name(SolverMethod m);
 
 struct SolverSpec {
   SolverMethod method = SolverMethod::adr;
+  FactorStencil factor_stencil = FactorStencil::local;
   double tolerance = 1e-6;
   std::int64_t max_iterations = 200000;
 };

@@ -6,18 +6,39 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "lpm/core/reduce.hpp"
 #include "lpm/forces/forces.hpp"
 #include "lpm/loading/boundary.hpp"
+#include "lpm/solver/sparse_factor.hpp"
+#include "lpm/solver/stiffness.hpp"
 
 namespace lpm::solver {
 
 /// adr: adaptive dynamic relaxation only. newton_pcg: Newton steps whose linear systems are solved
 /// by Jacobi-preconditioned conjugate gradients with the exact matrix-free tangent; falls back to
 /// ADR if the tangent is not positive definite (e.g. after bonds break under compression).
-enum class Method { adr, newton_pcg };
+/// newton_factor: the same Newton iteration with CG preconditioned by a sparse Cholesky factor of
+/// the assembled stiffness at the current bond states (solver/newton_factor.cpp), kept across rows
+/// and increments and refreshed when bonds have broken and CG needs many iterations.
+enum class Method { adr, newton_pcg, newton_factor };
+
+/// Settings of the factor preconditioner (newton_factor).
+struct FactorSettings {
+  /// Which couplings the factored matrix holds (solver/stiffness.hpp): `local` (one hop, cheaper)
+  /// or `tangent` (the full two-hop material stiffness).
+  Stencil stencil = Stencil::local;
+  /// A CG solve that needs more than this many iterations while bonds have broken since the factor
+  /// was computed triggers a refactorisation before the next Newton step.
+  int refresh_iterations = 40;
+  /// Refuse to factor (and fall back to newton_pcg) when the factor would need more bytes.
+  double memory_limit_bytes = 0;  // 0 = half of the available memory
+  /// Diagonal shift of the factored matrix, relative to the largest spring constant.
+  double shift = 1e-6;
+};
 
 struct RelaxationSettings {
   Method method = Method::adr;
@@ -32,6 +53,7 @@ struct RelaxationSettings {
   /// row also counts as a stall. On a stall ADR finishes from Newton's last state with the rest of
   /// the iteration budget (so "not converged" always means max_iterations were used).
   int max_newton_steps = 50;
+  FactorSettings factor;
 };
 
 struct RelaxationStats {
@@ -45,6 +67,11 @@ struct RelaxationStats {
   /// Newton-PCG only: Newton stopped making progress (the residual did not halve in a step, or
   /// the step cap was reached) and ADR finished from its last state.
   bool newton_stalled = false;
+  /// newton_factor: numeric factorisations done during this relaxation, CG iterations, and
+  /// whether the factor could not be used (too big, not positive definite) so Jacobi-PCG ran.
+  std::int64_t factorizations = 0;
+  std::int64_t cg_iterations = 0;
+  bool factor_unavailable = false;
 };
 
 /// Called every `progress_every` iterations with (iteration, residual / reference).
@@ -74,6 +101,15 @@ class DynamicRelaxation {
   /// Total force evaluations so far.
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
+  /// newton_factor: refactor at the next solve. The run driver calls it at the start of every
+  /// load step, so the factor in use at any step is that of the state at its start: a restarted
+  /// run factors the same matrix (bitwise restarts).
+  void refresh_preconditioner() { factor_stale_ = true; }
+  /// The factor (estimate, timings) for reports; null before the first newton_factor solve.
+  const SparseCholesky* factor() const { return factor_ ? factor_.get() : nullptr; }
+  /// Receives one-line notes (factor size and time, fall-backs) for the user's log.
+  std::function<void(const std::string&)> on_message;
+
  private:
   void evaluate(const std::vector<double>& u, double load_factor);  // forces + residual
   /// ADR: forces with the residual and this step's fixed-order reduction fused into the force pass.
@@ -87,6 +123,13 @@ class DynamicRelaxation {
   bool relax_newton_pcg(std::vector<double>& u, double load_factor,
                         const RelaxationSettings& settings, const ProgressCallback& progress,
                         RelaxationStats& stats);
+  /// newton_factor (solver/newton_factor.cpp). Returns false like relax_newton_pcg.
+  bool relax_newton_factor(std::vector<double>& u, double load_factor,
+                           const RelaxationSettings& settings, const ProgressCallback& progress,
+                           RelaxationStats& stats);
+  /// Assemble and factor the stiffness at the current bond states. False if it cannot be used.
+  bool build_factor(const std::vector<double>& u, const RelaxationSettings& settings,
+                    RelaxationStats& stats);
   /// ‖r‖ on free DOFs and max(‖reactions‖, ‖applied‖, floor) for the current evaluation.
   std::pair<double, double> residual_norms(double load_factor);
 
@@ -104,6 +147,12 @@ class DynamicRelaxation {
   double force_scale_ = 0;
   double reference_floor_ = 0;
   std::vector<std::uint8_t> frozen_;  // absolute residual floor (a force from a strain of ~1e-14)
+  // newton_factor: matrix, factor and its state; allocated on first use.
+  std::unique_ptr<SparseCholesky> factor_;
+  BlockSparseMatrix factor_matrix_;
+  std::vector<std::uint8_t> constrained_;
+  std::vector<double> cg_preconditioned_;
+  bool factor_stale_ = true, factor_fresh_ = false, factor_refused_ = false;
 };
 
 }  // namespace lpm::solver

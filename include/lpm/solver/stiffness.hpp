@@ -48,8 +48,11 @@ BlockSparseMatrix stiffness_pattern(const forces::LatticeView& view, Stencil ste
 /// sums (geometric term included; stencil `local` ignores the nonlocal couplings either way).
 /// `constrained` (3 per particle, may be null): DOFs with a non-zero byte get an identity row and
 /// column (prescribed DOFs, frozen fragments), which keeps K positive definite.
+/// `tension_only`: the geometric term of compressed bonds is dropped, which keeps K positive
+/// semi-definite wherever the material part is (for a preconditioner).
+enum class GeometricTerm { exact, tension_only };
 void assemble_stiffness(const forces::LatticeView& view, const double* displacement,
                         const double* shell_sums, const std::uint8_t* constrained,
-                        BlockSparseMatrix& K);
+                        BlockSparseMatrix& K, GeometricTerm geometric = GeometricTerm::exact);
 
 }  // namespace lpm::solver
