@@ -18,6 +18,12 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(cxxopts REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+# libxxhash (Debian libxxhash-dev) ships no CMake package file: find its header and library.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY NAMES xxhash REQUIRED)
+add_library(xxhash::xxhash UNKNOWN IMPORTED)
+set_target_properties(xxhash::xxhash PROPERTIES IMPORTED_LOCATION "${XXHASH_LIBRARY}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${XXHASH_INCLUDE_DIR}")
 
 add_library(lpm_warnings INTERFACE)
 target_compile_options(lpm_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -45,7 +51,7 @@ add_library(lpm STATIC ${LPM_SOURCES})
 target_include_directories(lpm PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(lpm SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(lpm PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
-                      PRIVATE lpm_warnings)
+                      PRIVATE xxhash::xxhash lpm_warnings)
 target_compile_definitions(lpm PUBLIC LPM_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
 
 add_executable(lpm-dr src/app/main.cpp)

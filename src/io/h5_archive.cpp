@@ -1,6 +1,7 @@
 #include "lpm/io/h5_archive.hpp"
 
 #include <hdf5.h>
+#include <xxhash.h>
 
 #include <algorithm>
 #include <array>
@@ -9,6 +10,8 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
+#include <new>
 #include <optional>
 #include <stdexcept>
 #include <system_error>
@@ -30,13 +33,7 @@ constexpr const char* kFormatMarker = "lpm-dr checkpoint";
 constexpr const char* kChecksumAttribute = "lpm_xxh64";
 
 // ---------------------------------------------------------------------------------------------
-// XXH64
-
-constexpr std::uint64_t kP1 = 0x9E3779B185EBCA87ULL;
-constexpr std::uint64_t kP2 = 0xC2B2AE3D27D4EB4FULL;
-constexpr std::uint64_t kP3 = 0x165667B19E3779F9ULL;
-constexpr std::uint64_t kP4 = 0x85EBCA77C2B2AE63ULL;
-constexpr std::uint64_t kP5 = 0x27D4EB2F165667C5ULL;
+// XXH64 (libxxhash)
 
 template <class T>
 T byteswapped(T v) noexcept {
@@ -45,117 +42,41 @@ T byteswapped(T v) noexcept {
   return std::bit_cast<T>(bytes);
 }
 
-template <class T>
-T load_le(const unsigned char* p) noexcept {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big) v = byteswapped(v);
-  return v;
-}
-
-constexpr std::uint64_t xxh_round(std::uint64_t acc, std::uint64_t input) noexcept {
-  acc += input * kP2;
-  acc = std::rotl(acc, 31);
-  return acc * kP1;
-}
-
-constexpr std::uint64_t xxh_merge(std::uint64_t acc, std::uint64_t v) noexcept {
-  acc ^= xxh_round(0, v);
-  return acc * kP1 + kP4;
-}
-
-/// Incremental XXH64 (so big-endian hosts can hash little-endian copies chunk by chunk).
-class Xxh64 {
+/// Owns a libxxhash streaming state (XXH64_createState / XXH64_freeState).
+class Xxh64Stream {
  public:
-  explicit Xxh64(std::uint64_t seed) noexcept
-      : v_{seed + kP1 + kP2, seed + kP2, seed, seed - kP1}, seed_(seed) {}
-
-  void update(const unsigned char* p, std::size_t n) noexcept {
-    total_ += n;
-    if (buffered_ + n < 32) {
-      if (n > 0) std::memcpy(buffer_ + buffered_, p, n);
-      buffered_ += n;
-      return;
-    }
-    if (buffered_ > 0) {
-      const std::size_t fill = 32 - buffered_;
-      std::memcpy(buffer_ + buffered_, p, fill);
-      stripe(buffer_);
-      p += fill;
-      n -= fill;
-      buffered_ = 0;
-    }
-    while (n >= 32) {
-      stripe(p);
-      p += 32;
-      n -= 32;
-    }
-    if (n > 0) std::memcpy(buffer_, p, n);
-    buffered_ = n;
+  explicit Xxh64Stream(std::uint64_t seed) : state_(XXH64_createState()) {
+    if (!state_) throw std::bad_alloc();
+    if (XXH64_reset(state_.get(), seed) != XXH_OK) throw std::logic_error("XXH64_reset failed");
   }
 
-  [[nodiscard]] std::uint64_t digest() const noexcept {
-    std::uint64_t h = 0;
-    if (total_ >= 32) {
-      h = std::rotl(v_[0], 1) + std::rotl(v_[1], 7) + std::rotl(v_[2], 12) + std::rotl(v_[3], 18);
-      for (const std::uint64_t v : v_) h = xxh_merge(h, v);
-    } else {
-      h = seed_ + kP5;
-    }
-    h += static_cast<std::uint64_t>(total_);
-    const unsigned char* p = buffer_;
-    std::size_t n = buffered_;
-    while (n >= 8) {
-      h ^= xxh_round(0, load_le<std::uint64_t>(p));
-      h = std::rotl(h, 27) * kP1 + kP4;
-      p += 8;
-      n -= 8;
-    }
-    if (n >= 4) {
-      h ^= static_cast<std::uint64_t>(load_le<std::uint32_t>(p)) * kP1;
-      h = std::rotl(h, 23) * kP2 + kP3;
-      p += 4;
-      n -= 4;
-    }
-    while (n > 0) {
-      h ^= static_cast<std::uint64_t>(*p) * kP5;
-      h = std::rotl(h, 11) * kP1;
-      ++p;
-      --n;
-    }
-    h ^= h >> 33;
-    h *= kP2;
-    h ^= h >> 29;
-    h *= kP3;
-    h ^= h >> 32;
-    return h;
+  void update(const void* data, std::size_t size) {
+    if (XXH64_update(state_.get(), data, size) != XXH_OK)
+      throw std::logic_error("XXH64_update failed");
   }
+
+  [[nodiscard]] std::uint64_t digest() const noexcept { return XXH64_digest(state_.get()); }
 
  private:
-  void stripe(const unsigned char* p) noexcept {
-    for (int lane = 0; lane < 4; ++lane)
-      v_[lane] = xxh_round(v_[lane], load_le<std::uint64_t>(p + 8 * lane));
-  }
-
-  std::uint64_t v_[4];
-  std::uint64_t seed_;
-  std::uint64_t total_ = 0;
-  unsigned char buffer_[32] = {};
-  std::size_t buffered_ = 0;
+  struct Free {
+    void operator()(XXH64_state_t* state) const noexcept { XXH64_freeState(state); }
+  };
+  std::unique_ptr<XXH64_state_t, Free> state_;
 };
 
 /// Checksum of the values' little-endian byte representation (the bytes stored in the file).
+/// Big-endian hosts hash byte-swapped copies chunk by chunk.
 template <class T>
-std::uint64_t checksum_le(std::span<const T> values) noexcept {
+std::uint64_t checksum_le(std::span<const T> values) {
   if constexpr (std::endian::native == std::endian::little || sizeof(T) == 1) {
     return xxh64(values.data(), values.size_bytes());
   } else {
-    Xxh64 state(0);
+    Xxh64Stream state(0);
     T chunk[512];
     for (std::size_t i = 0; i < values.size(); i += 512) {
       const std::size_t n = std::min<std::size_t>(512, values.size() - i);
       for (std::size_t k = 0; k < n; ++k) chunk[k] = byteswapped(values[i + k]);
-      state.update(reinterpret_cast<const unsigned char*>(chunk), n * sizeof(T));
+      state.update(chunk, n * sizeof(T));
     }
     return state.digest();
   }
@@ -489,9 +410,7 @@ struct ReadContext {
 }  // namespace
 
 std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed) noexcept {
-  Xxh64 state(seed);
-  state.update(static_cast<const unsigned char*>(data), size);
-  return state.digest();
+  return XXH64(data, size, seed);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ namespace lpm::io {
 /// Archive format version written by H5Writer; H5Reader reads versions 1..kArchiveFormatVersion.
 inline constexpr std::int64_t kArchiveFormatVersion = 1;
 
-/// XXH64 of `size` bytes at `data` (the reference xxHash 64-bit algorithm).
+/// XXH64 of `size` bytes at `data` (the reference xxHash 64-bit algorithm, computed by libxxhash).
 std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed = 0) noexcept;
 
 /// Writes an archive to a temporary sibling of `target`; commit() flushes, closes, fsyncs and
