@@ -4,9 +4,10 @@
 Reads history.csv of one or more lpm-dr output directories of a double-cantilever-beam scene
 (configs/dcb.json: a loaded group "top" opened along z; the opening is twice its displacement) and
 draws, on the same axes, the linear-elastic fracture mechanics curve of corrected beam theory
-(Williams 1989 / ISO 15024): C(a) = 8 (a + chi h)^3 / (E11 b h^3), the initial line up to
-P_c = b / (a + chi h) sqrt(G1c E11 h^3 / 12), then propagation at G = G1c, with
-chi = sqrt(E11 / (11 G13)) (3 - 2 (Gamma / (1 + Gamma))^2), Gamma = 1.18 sqrt(E11 E22) / G13.
+(Williams 1989 / ISO 15024 / ASTM D6671): C(a) = 8 (a + chi h)^3 / (E11 b h^3), the initial line
+up to P_c = b / (a + chi h) sqrt(G1c E11 h^3 / 12), then propagation at G = G1c, with
+chi = sqrt(E11 / (11 G13) * (3 - 2 (Gamma / (1 + Gamma))^2)) (the root over the whole product;
+2.02 for IM7/8552), Gamma = 1.18 sqrt(E11 E22) / G13.
 The dashed curve is the same at the lattice's measured fracture energy when --g-eff is given.
 
 Usage: tools/plot_dcb.py OUT_DIR [OUT_DIR ...] [--label L ...] [--png FILE]
@@ -28,7 +29,7 @@ import numpy as np  # noqa: E402
 
 def beam_theory(a0, b, h, E11, E22, G13, G, a_max):
     gamma = 1.18 * math.sqrt(E11 * E22) / G13
-    chi = math.sqrt(E11 / (11 * G13)) * (3 - 2 * (gamma / (1 + gamma)) ** 2)
+    chi = math.sqrt(E11 / (11 * G13) * (3 - 2 * (gamma / (1 + gamma)) ** 2))
 
     def compliance(a):
         return 8 * (a + chi * h) ** 3 / (E11 * b * h ** 3)

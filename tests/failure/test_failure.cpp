@@ -270,12 +270,13 @@ TEST_CASE(
   // 20 × 1 × 2 mm, arms h = 1 mm of 4 layers, a = 10 mm, R = 0.125 (2560 particles).
   const double R = 0.125, a = 10, L = 20, b = 1, h = 1, G1c = 0.21;
   const auto r = run(dcb(R, a, L, b, h, 0.3, 30, G1c), "dcb");
-  // Corrected beam theory (root rotation, Williams 1989 / ISO 15024): a → a + χh with
-  // χ = sqrt(E11/(11 G13)) (3 − 2 (Γ/(1+Γ))²), Γ = 1.18 sqrt(E11 E22)/G13. The load acts on the
-  // first particle column, half a spacing in from the end, and the pre-crack ends at a + R/2 on
-  // average (diagonals crossing at x = a are cut, the next normal bond is at a + R).
+  // Corrected beam theory (root rotation, Williams 1989 / ISO 15024 / ASTM D6671): a → a + χh
+  // with χ = sqrt(E11/(11 G13) · (3 − 2 (Γ/(1+Γ))²)), the root over the whole product (χ = 2.02
+  // here; taking it over the first factor only gives 2.38), Γ = 1.18 sqrt(E11 E22)/G13. The load
+  // acts on the first particle column, half a spacing in from the end, and the pre-crack ends at
+  // a + R/2 on average (diagonals crossing at x = a are cut, the next normal bond is at a + R).
   const double Gamma = 1.18 * std::sqrt(E1 * E2) / G13;
-  const double chi = std::sqrt(E1 / (11 * G13)) * (3 - 2 * std::pow(Gamma / (1 + Gamma), 2));
+  const double chi = std::sqrt(E1 / (11 * G13) * (3 - 2 * std::pow(Gamma / (1 + Gamma), 2)));
   const double a_eff = a + R / 2 - R + chi * h;
   const double C_beam = 8 * std::pow(a_eff, 3) / (E1 * b * h * h * h);
   const double P_beam = (b / a_eff) * std::sqrt(G1c * E1 * h * h * h / 12);
@@ -292,13 +293,21 @@ TEST_CASE(
                     << 100 * (P_max / P_beam - 1) << " %), vs the uncorrected " << P_plain << " ("
                     << 100 * (P_max / P_plain - 1) << " %); " << r.history.size() << " rows, "
                     << r.summary.broken_bonds << " bonds");
-  CHECK(std::abs(C / C_beam - 1) < 0.10);
+  // Measured (deterministic for any thread count): C +9.5 % over corrected beam theory, i.e. the
+  // lattice's arms bend as if the crack were 0.37 mm (3 %) longer than a + χh; without the surface
+  // correction +12.3 % (docs/failure.md). A bracket around the measured value, not a bound, so
+  // that a change in either direction fails.
+  CHECK(C / C_beam - 1 > 0.08);
+  CHECK(C / C_beam - 1 < 0.11);
   // Only interface bonds break: the crack runs along the pre-crack plane.
   CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
-  // With the surface correction (lattice.surface_correction: the crack front's bonds at the side
-  // faces count fully) the lattice's fracture energy is 0.75 G1c at this resolution; without it
-  // 0.66 G1c and the critical load 19.5 % low (docs/failure.md).
-  CHECK(std::abs(P_max / P_beam - 1) < 0.15);
+  // Measured: P_c −14.8 %. With the surface correction (lattice.surface_correction: the crack
+  // front's bonds at the side faces count fully) the lattice's fracture energy, measured by the
+  // energy balance without beam theory, is 0.75 G1c at this resolution; √0.75 (−13 %) at the 3 %
+  // longer effective crack of the compliance above (−3 %) predicts −16 %. Without the correction
+  // 0.66 G1c and P_c −21.8 % (predicted −21.8 %; docs/failure.md). Bracketed like the compliance.
+  CHECK(P_max / P_beam - 1 > -0.17);
+  CHECK(P_max / P_beam - 1 < -0.13);
   // The crack grows stably after the peak: the load falls while the opening grows.
   CHECK(r.history.back().group_values[6 * r.right + 5] < P_max);
   CHECK(r.symmetric_every_row);
