@@ -1,12 +1,15 @@
 // newton_factor: Newton's method on the exact matrix-free tangent, each linear system solved by
 // conjugate gradients preconditioned with a sparse Cholesky factor of the assembled stiffness
-// (docs/solvers.md). The factored matrix is the tangent at the state of the last refresh (the
-// geometric term of compressed bonds dropped, a small diagonal shift), with identity rows for
-// prescribed and frozen DOFs. The run driver refreshes it at the start of every load step. After a
+// (docs/solvers.md). The factored matrix is the material stiffness of the bond states of the last
+// refresh (reference geometry, a small diagonal shift), with identity rows for prescribed and
+// frozen DOFs. It is refreshed at the start of a load step when bonds broke since, and inside a
+// cascade of breaks when CG needs many iterations. After a
 // bond breaks, the true stiffness differs from the factored one by a low-rank term; CG absorbs it
 // in a few extra iterations, so one factor serves many rows.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 
@@ -28,8 +31,7 @@ std::string bytes_text(double bytes) {
 }
 }  // namespace
 
-bool DynamicRelaxation::build_factor(const std::vector<double>& u,
-                                     const RelaxationSettings& settings, RelaxationStats& stats) {
+bool DynamicRelaxation::build_factor(const RelaxationSettings& settings, RelaxationStats& stats) {
   if (factor_refused_) return false;
   const auto note = [&](const std::string& text) {
     if (on_message) on_message(text);
@@ -68,12 +70,12 @@ bool DynamicRelaxation::build_factor(const std::vector<double>& u,
   const auto& kind = boundary_.dof_kind;
   for (std::size_t k = 0; k < 3 * n_; ++k)
     constrained_[k] = !(kind[k] == loading::kFree && inverse_mass_[k] > 0);
-  // The tangent at the current state with the geometric term of tensile bonds: after heavy damage
-  // the tension of intact fibres is what holds cracked plies together (zero material stiffness
-  // across, a string's stiffness F/l), so a preconditioner without it is poor there.
-  forces::compute_shell_sums(view_, u.data(), shell_sums_.data());
-  assemble_stiffness(view_, u.data(), shell_sums_.data(), constrained_.data(), factor_matrix_,
-                     GeometricTerm::tension_only);
+  // The material stiffness of the current bond states at the reference geometry: it depends on
+  // the bond states only, so a factor is refreshed only when bonds break, and a restarted run
+  // (which factors at its first step) uses bitwise the same factor as an uninterrupted one.
+  // (Measured: the tangent of the current state, with the geometric term of tensile bonds, helps
+  // only after massive damage and would have to be refactored at every step; docs/solvers.md.)
+  assemble_stiffness(view_, nullptr, nullptr, constrained_.data(), factor_matrix_);
   // A small shift keeps the factor defined when broken bonds leave mechanisms that the fragment
   // search does not freeze (e.g. fibre chains of a cracked 90° ply held by normal bonds only:
   // sliding is resisted only at second order). It depends on the constants only (reproducible).
@@ -89,7 +91,7 @@ bool DynamicRelaxation::build_factor(const std::vector<double>& u,
   const bool ok = factor_->factorize(factor_matrix_);
   ++stats.factorizations;
   factor_stale_ = false;
-  factor_fresh_ = true;
+  bonds_changed_since_factor_ = false;
   if (!ok) {
     // Not positive definite: a mechanism the fragment search does not catch (a chain of particles
     // hanging by single bonds) or a scene without enough supports. Jacobi-free ADR copes with both.
@@ -105,7 +107,7 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
                                             const RelaxationSettings& settings,
                                             const ProgressCallback& progress,
                                             RelaxationStats& stats) {
-  if ((factor_stale_ || !factor_ || !factor_->factorized()) && !build_factor(u, settings, stats)) {
+  if ((factor_stale_ || !factor_ || !factor_->factorized()) && !build_factor(settings, stats)) {
     stats.factor_unavailable = true;
     return false;
   }
@@ -132,6 +134,9 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
     stats.residual = residual;
     stats.reference = reference;
     stats.newton_steps = newton;
+    if (std::getenv("LPM_DEBUG_NEWTON"))
+      std::fprintf(stderr, "[newton %d] residual %.3e ref %.3e its %lld\n", newton, residual,
+                   reference, static_cast<long long>(stats.iterations));
     if (!std::isfinite(residual) || !std::isfinite(reference))
       throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
     if (residual <= settings.tolerance * reference) {
@@ -145,13 +150,13 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       stats.newton_stalled = true;
       return false;
     }
-    if (factor_stale_ && !build_factor(u, settings, stats)) {
+    if (factor_stale_ && !build_factor(settings, stats)) {
       stats.factor_unavailable = true;
       return false;
     }
     // Inexact Newton: solve to 1e-3 of the current residual (the factor makes that cheap), never
     // below half the final tolerance.
-    const double target = std::max(0.5 * settings.tolerance * reference, 1e-3 * residual);
+    const double target = std::max(0.5 * settings.tolerance * reference, 1e-10 * residual);
     precondition();
     const auto init = dots_([&](std::size_t i, std::array<double, 3>& acc) {
       for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
@@ -200,10 +205,8 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
       for (std::ptrdiff_t k = 0; k < m; ++k) p[k] = z[k] + beta * p[k];
     }
-    // Many CG iterations with a factor of an earlier state (bonds broken or the state moved since):
-    // refactor at the current one before the next step.
-    if (cg > settings.factor.refresh_iterations && !factor_fresh_) factor_stale_ = true;
-    factor_fresh_ = false;
+    // Many CG iterations and bonds broken since the factor: refactor before the next step.
+    if (cg > settings.factor.refresh_iterations && bonds_changed_since_factor_) factor_stale_ = true;
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < m; ++k) u[k] += x[k];
   }

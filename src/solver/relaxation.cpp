@@ -38,7 +38,7 @@ DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view,
 }
 
 void DynamicRelaxation::update_masses() {
-  factor_fresh_ = false;  // bonds changed: the factor no longer is of the current state
+  bonds_changed_since_factor_ = true;  // the factor (newton_factor) is of earlier bond states
   // Gerschgorin bound of the stiffness row of DOF (i, α):
   //   Σ_b |e_bα| Σ_b' |∂F_b/∂ΔL_b'| · 2 Σ_β |e_b'β|
   // where b' runs over b itself and the other bonds of the same shell at both ends of b

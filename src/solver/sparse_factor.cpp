@@ -1,5 +1,7 @@
 #include "lpm/solver/sparse_factor.hpp"
 
+#include <omp.h>
+
 #include <chrono>
 #include <cstring>
 
@@ -12,6 +14,23 @@
 namespace lpm::solver {
 
 #ifdef LPM_HAVE_CHOLMOD
+
+namespace {
+// CHOLMOD's supernodal kernels call BLAS; an OpenMP BLAS (Debian's libopenblas0-openmp) splits
+// them over omp_get_max_threads() threads, and a split that depends on the thread count can change
+// the rounding. One thread inside the factor keeps it bitwise independent of --threads (and was
+// measured faster on this 2-core machine: many small supernodes; docs/solvers.md).
+class SingleThreadBlas {
+ public:
+  SingleThreadBlas() : threads_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~SingleThreadBlas() { omp_set_num_threads(threads_); }
+  SingleThreadBlas(const SingleThreadBlas&) = delete;
+  SingleThreadBlas& operator=(const SingleThreadBlas&) = delete;
+
+ private:
+  int threads_;
+};
+}  // namespace
 
 bool sparse_factor_available() {
   return true;
@@ -113,7 +132,11 @@ bool SparseCholesky::factorize(const BlockSparseMatrix& K) {
   const auto nnz = static_cast<std::ptrdiff_t>(im.source.size());
 #pragma omp parallel for schedule(static) if (nnz > 1 << 20)
   for (std::ptrdiff_t k = 0; k < nnz; ++k) Ax[k] = K.value[im.source[k]];
-  const int ok = cholmod_l_factorize(im.A, im.L, &im.common);
+  int ok = 0;
+  {
+    SingleThreadBlas one;
+    ok = cholmod_l_factorize(im.A, im.L, &im.common);
+  }
   factorized_ = ok && im.common.status == CHOLMOD_OK;
   last_factor_seconds_ =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -132,6 +155,7 @@ void SparseCholesky::solve(const double* rhs, double* out) {
   if (!im.b) im.b = cholmod_l_allocate_dense(dofs, 1, dofs, CHOLMOD_REAL, &c);
   std::memcpy(im.b->x, rhs, dofs * sizeof(double));
   // solve2 reuses x, y, e across calls (no allocation after the first).
+  SingleThreadBlas one;
   if (!cholmod_l_solve2(CHOLMOD_A, im.L, im.b, nullptr, &im.x, nullptr, &im.y, &im.e, &c))
     throw RunError("sparse factor: solve failed (CHOLMOD status " + std::to_string(c.status) + ")");
   std::memcpy(out, im.x->x, dofs * sizeof(double));

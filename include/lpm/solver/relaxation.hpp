@@ -101,10 +101,12 @@ class DynamicRelaxation {
   /// Total force evaluations so far.
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
-  /// newton_factor: refactor at the next solve. The run driver calls it at the start of every
-  /// load step, so the factor in use at any step is that of the state at its start: a restarted
-  /// run factors the same matrix (bitwise restarts).
-  void refresh_preconditioner() { factor_stale_ = true; }
+  /// newton_factor: refactor at the next solve if bonds broke since the last factor. The run
+  /// driver calls it at the start of every load step, so the factor in use at the start of any
+  /// step is that of its bond states, as in a restarted run (bitwise restarts).
+  void refresh_preconditioner() {
+    if (bonds_changed_since_factor_) factor_stale_ = true;
+  }
   /// The factor (estimate, timings) for reports; null before the first newton_factor solve.
   const SparseCholesky* factor() const { return factor_ ? factor_.get() : nullptr; }
   /// Receives one-line notes (factor size and time, fall-backs) for the user's log.
@@ -128,8 +130,7 @@ class DynamicRelaxation {
                            const RelaxationSettings& settings, const ProgressCallback& progress,
                            RelaxationStats& stats);
   /// Assemble and factor the stiffness at the current bond states. False if it cannot be used.
-  bool build_factor(const std::vector<double>& u, const RelaxationSettings& settings,
-                    RelaxationStats& stats);
+  bool build_factor(const RelaxationSettings& settings, RelaxationStats& stats);
   /// ‖r‖ on free DOFs and max(‖reactions‖, ‖applied‖, floor) for the current evaluation.
   std::pair<double, double> residual_norms(double load_factor);
 
@@ -152,7 +153,7 @@ class DynamicRelaxation {
   BlockSparseMatrix factor_matrix_;
   std::vector<std::uint8_t> constrained_;
   std::vector<double> cg_preconditioned_;
-  bool factor_stale_ = true, factor_fresh_ = false, factor_refused_ = false;
+  bool factor_stale_ = true, bonds_changed_since_factor_ = true, factor_refused_ = false;
 };
 
 }  // namespace lpm::solver
