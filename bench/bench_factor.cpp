@@ -124,7 +124,8 @@ int main(int argc, char** argv) {
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 3; ++c) {
             const auto col = 3 * static_cast<std::size_t>(K.column[blk]) + c;
-            if (col <= 3 * i + r) trip.emplace_back(int(3 * i + r), int(col), K.value[9 * blk + 3 * r + c]);
+            if (col <= 3 * i + r)
+              trip.emplace_back(int(3 * i + r), int(col), K.value[9 * blk + 3 * r + c]);
           }
     Eigen::SparseMatrix<double> A(int(3 * n), int(3 * n));
     A.setFromTriplets(trip.begin(), trip.end());

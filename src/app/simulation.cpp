@@ -259,6 +259,26 @@ void Simulation::fail_unconverged(double lambda, const solver::RelaxationStats& 
   throw RunError(msg.str());
 }
 
+std::function<bool(const std::vector<double>&)> Simulation::post_peak_exit(
+    std::size_t history_mark) const {
+  const double frac = model_.scene.failure.stop_at_load_fraction;
+  if (frac <= 0 || loaded_group_ < 0) return {};
+  const auto& group = model_.boundary.groups[static_cast<std::size_t>(loaded_group_)];
+  if (group.prescription[loaded_axis_] != io::Prescription::displacement) return {};
+  double peak = peak_abs_load_;
+  for (std::size_t r = history_mark; r < state_.history.size(); ++r)
+    peak = std::max(peak, std::abs(loaded_force(state_.history[r])));
+  if (peak <= 0) return {};
+  // "Clearly below": under half the stop level at a residual of 1e-3 (kEarlyExitTolerance).
+  const double level = 0.5 * frac * peak;
+  const int axis = loaded_axis_;
+  return [&group, level, axis](const std::vector<double>& f) {
+    double reaction = 0;
+    for (const auto p : group.members) reaction -= f[3 * static_cast<std::size_t>(p) + axis];
+    return std::abs(reaction) < level;
+  };
+}
+
 Simulation::Outcome Simulation::advance(double lambda_target,
                                         const solver::RelaxationSettings& base_settings,
                                         bool allow_cut) {
@@ -383,6 +403,7 @@ Simulation::Outcome Simulation::advance(double lambda_target,
       forces::compute_shell_sums(view, u.data(), shell_scratch_.data());
       const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
       state_.released_energy += energy_before - energy_after;
+      settings.early_exit = post_peak_exit(history_mark);
       stats = relax();
       if (stats.interrupted) {
         undo();
@@ -426,6 +447,7 @@ RunSummary Simulation::run() {
   settings.tolerance = scene.solver.tolerance;
   settings.max_iterations = scene.solver.max_iterations;
   settings.stop = options_.stop_signal;
+  settings.early_exit_tolerance = 1e-3;
   settings.method = solver_method(scene.solver.method);
   settings.factor.stencil = scene.solver.factor_stencil == io::FactorStencil::local
                                 ? solver::Stencil::local

@@ -1,9 +1,10 @@
 // newton_factor: Newton's method on the exact matrix-free tangent, each linear system solved by
 // conjugate gradients preconditioned with a sparse Cholesky factor of the assembled stiffness
-// (docs/solvers.md). The factored matrix is the material stiffness of the bond states of the last
-// refresh (reference geometry, a small diagonal shift), with identity rows for prescribed and
-// frozen DOFs. It is refreshed at the start of a load step when bonds broke since, and inside a
-// cascade of breaks when CG needs many iterations. After a
+// (docs/solvers.md). The factored matrix is the material stiffness at the reference geometry while
+// the lattice is intact, and the tangent of the state at the last refresh (geometric term of
+// tensile bonds only) once bonds have broken, with a small diagonal shift and identity rows for
+// prescribed and frozen DOFs. Refreshed at the start of every load step of a damaged lattice (so a
+// restarted run factors what an uninterrupted one does) and when CG needs many iterations. After a
 // bond breaks, the true stiffness differs from the factored one by a low-rank term; CG absorbs it
 // in a few extra iterations, so one factor serves many rows.
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <cstdlib>
 #include <limits>
 #include <sstream>
+#include <tuple>
 
 #include "lpm/core/error.hpp"
 #include "lpm/core/memory.hpp"
@@ -31,7 +33,8 @@ std::string bytes_text(double bytes) {
 }
 }  // namespace
 
-bool DynamicRelaxation::build_factor(const RelaxationSettings& settings, RelaxationStats& stats) {
+bool DynamicRelaxation::build_factor(const std::vector<double>& u,
+                                     const RelaxationSettings& settings, RelaxationStats& stats) {
   if (factor_refused_) return false;
   const auto note = [&](const std::string& text) {
     if (on_message) on_message(text);
@@ -70,12 +73,22 @@ bool DynamicRelaxation::build_factor(const RelaxationSettings& settings, Relaxat
   const auto& kind = boundary_.dof_kind;
   for (std::size_t k = 0; k < 3 * n_; ++k)
     constrained_[k] = !(kind[k] == loading::kFree && inverse_mass_[k] > 0);
-  // The material stiffness of the current bond states at the reference geometry: it depends on
-  // the bond states only, so a factor is refreshed only when bonds break, and a restarted run
-  // (which factors at its first step) uses bitwise the same factor as an uninterrupted one.
-  // (Measured: the tangent of the current state, with the geometric term of tensile bonds, helps
-  // only after massive damage and would have to be refactored at every step; docs/solvers.md.)
-  assemble_stiffness(view_, nullptr, nullptr, constrained_.data(), factor_matrix_);
+  // Intact lattice: the material stiffness at the reference geometry (it depends on nothing that
+  // changes, so one factor serves every elastic step). Once bonds have broken: the tangent of the
+  // current state with the geometric term of tensile bonds — after cracking, the tension of intact
+  // fibres is what holds cracked plies together (no material stiffness across a crack, a string's
+  // F/l), and without it CG needs hundreds of iterations (docs/solvers.md).
+  bool damaged = false;
+  for (std::size_t b = 0; b < view_.row_begin[n_] && !damaged; ++b)
+    damaged = view_.state[b] != bonds::kIntact;
+  damaged_ = damaged;
+  if (damaged) {
+    forces::compute_shell_sums(view_, u.data(), shell_sums_.data());
+    assemble_stiffness(view_, u.data(), shell_sums_.data(), constrained_.data(), factor_matrix_,
+                       GeometricTerm::tension_only);
+  } else {
+    assemble_stiffness(view_, nullptr, nullptr, constrained_.data(), factor_matrix_);
+  }
   // A small shift keeps the factor defined when broken bonds leave mechanisms that the fragment
   // search does not freeze (e.g. fibre chains of a cracked 90° ply held by normal bonds only:
   // sliding is resisted only at second order). It depends on the constants only (reproducible).
@@ -107,7 +120,7 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
                                             const RelaxationSettings& settings,
                                             const ProgressCallback& progress,
                                             RelaxationStats& stats) {
-  if ((factor_stale_ || !factor_ || !factor_->factorized()) && !build_factor(settings, stats)) {
+  if ((factor_stale_ || !factor_ || !factor_->factorized()) && !build_factor(u, settings, stats)) {
     stats.factor_unavailable = true;
     return false;
   }
@@ -127,10 +140,22 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
   };
   double previous_residual = std::numeric_limits<double>::infinity();
   int slow_steps = 0;
+  double step_fraction = 1;  // of the last Newton step x still applied (backtracking)
   for (int newton = 0;; ++newton) {
     evaluate(u, load_factor);
     ++stats.iterations;
-    const auto [residual, reference] = residual_norms(load_factor);
+    auto [residual, reference] = residual_norms(load_factor);
+    // Backtracking on ‖r‖: after cracks, a full Newton step can overshoot (rotating fragments,
+    // mechanisms); halve it up to four times while the residual grew.
+    while (newton > 0 && !(residual < previous_residual) && step_fraction > 1.0 / 16 &&
+           std::isfinite(previous_residual)) {
+      step_fraction *= 0.5;
+#pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
+      for (std::ptrdiff_t k = 0; k < m; ++k) u[k] -= step_fraction * x[k];
+      evaluate(u, load_factor);
+      ++stats.iterations;
+      std::tie(residual, reference) = residual_norms(load_factor);
+    }
     stats.residual = residual;
     stats.reference = reference;
     stats.newton_steps = newton;
@@ -143,6 +168,10 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       stats.converged = true;
       return true;
     }
+    if (take_early_exit(settings, residual, reference)) {
+      stats.converged = stats.early_exit = true;
+      return true;
+    }
     if (stats.iterations >= settings.max_iterations) return true;  // reported as not converged
     slow_steps = residual > 0.5 * previous_residual ? slow_steps + 1 : 0;
     previous_residual = residual;
@@ -150,7 +179,7 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       stats.newton_stalled = true;
       return false;
     }
-    if (factor_stale_ && !build_factor(settings, stats)) {
+    if (factor_stale_ && !build_factor(u, settings, stats)) {
       stats.factor_unavailable = true;
       return false;
     }
@@ -177,7 +206,13 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
         for (std::size_t k = 3 * i; k < 3 * i + 3; ++k)
           if (free(k)) acc[0] += p[k] * q[k];
       })[0];
-      if (!(pq > 1e-14 * rz)) return false;  // not positive definite along p: ADR finishes
+      // Not positive definite along p (compressed bonds of mechanisms left by cracks, whose
+      // geometric stiffness is negative): keep the part of the step found so far (truncated CG,
+      // a descent direction) and let Newton go on; with nothing found yet, ADR finishes.
+      if (!(pq > 1e-14 * rz)) {
+        if (cg == 1) return false;
+        break;
+      }
       const double alpha = rz / pq;
       const auto upd = dots_([&](std::size_t i, std::array<double, 3>& acc) {
         for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
@@ -205,10 +240,13 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
       for (std::ptrdiff_t k = 0; k < m; ++k) p[k] = z[k] + beta * p[k];
     }
-    // Many CG iterations and bonds broken since the factor: refactor before the next step.
-    if (cg > settings.factor.refresh_iterations && bonds_changed_since_factor_) factor_stale_ = true;
+    // Many CG iterations with a factor of an earlier state (bonds broken since, or a damaged
+    // lattice that has moved): refactor before the next step.
+    if (cg > settings.factor.refresh_iterations && (bonds_changed_since_factor_ || damaged_))
+      factor_stale_ = true;
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < m; ++k) u[k] += x[k];
+    step_fraction = 1;
   }
 }
 

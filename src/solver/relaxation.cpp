@@ -209,9 +209,19 @@ void DynamicRelaxation::set_prescribed(std::vector<double>& u, double load_facto
     if (kind[k] == loading::kPrescribed) u[k] = load_factor * target[k];
 }
 
+bool DynamicRelaxation::take_early_exit(const RelaxationSettings& settings, double residual,
+                                        double reference) {
+  if (!settings.early_exit || early_exit_asked_ ||
+      !(residual <= settings.early_exit_tolerance * reference))
+    return false;
+  early_exit_asked_ = true;
+  return settings.early_exit(force_);
+}
+
 RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_factor,
                                          const RelaxationSettings& settings,
                                          const ProgressCallback& progress) {
+  early_exit_asked_ = false;
   set_prescribed(u, load_factor);
   reference_floor_ = settings.reference_floor;
   if (settings.method == Method::newton_pcg || settings.method == Method::newton_factor) {
@@ -277,6 +287,10 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
       throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
     if (residual <= settings.tolerance * reference) {
       stats.converged = true;
+      return true;
+    }
+    if (take_early_exit(settings, residual, reference)) {
+      stats.converged = stats.early_exit = true;
       return true;
     }
     if (stats.iterations >= settings.max_iterations) return true;  // reported as not converged
@@ -384,6 +398,10 @@ RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load
     }
     if (residual <= settings.tolerance * reference) {
       stats.converged = true;
+      return stats;
+    }
+    if (take_early_exit(settings, residual, reference)) {
+      stats.converged = stats.early_exit = true;
       return stats;
     }
     if (iter >= settings.max_iterations) return stats;

@@ -228,10 +228,10 @@ void check_same_snapshots(const fs::path& ref, const fs::path& resumed, int incr
 }
 
 /// SIGTERM a run once bonds have broken, resume it, compare with an uninterrupted run.
-void sigterm_and_resume(int threads) {
-  const auto dir = scratch("sigterm" + std::to_string(threads));
+void sigterm_and_resume(int threads, const std::string& solver = "") {
+  const auto dir = scratch("sigterm" + std::to_string(threads) + (solver.empty() ? "" : "f"));
   const auto config = dir / "coupon.json";
-  write(config, notched_coupon());
+  write(config, notched_coupon(solver));
   const std::string t = std::to_string(threads);
   const auto ref = dir / "ref", cut = dir / "cut";
   const auto r = run(
@@ -357,6 +357,14 @@ TEST_CASE(
     "restart: SIGTERM mid-run, exit 143 with a checkpoint, --restart ends bitwise identical (2 "
     "threads)") {
   sigterm_and_resume(2);
+}
+
+TEST_CASE(
+    "restart: newton-factor (a sparse factor kept across rows), SIGTERM mid-run, --restart ends "
+    "bitwise identical") {
+  // The factor in use at the start of a step is that of the step's bond states, whether it was
+  // kept from earlier steps or computed after the restart (solver/newton_factor.cpp).
+  sigterm_and_resume(2, R"( "solver": {"method": "newton-factor"},)");
 }
 
 TEST_CASE(

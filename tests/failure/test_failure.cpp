@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -73,7 +74,17 @@ bool finite_row(const lpm::io::HistoryRow& r) {
   return true;
 }
 
-Run run(const json& scene, const std::string& name, int threads = 2) {
+/// The solver method of the scenes that do not set one: the default, or LPM_TEST_SOLVER (so the
+/// whole file runs with each method: tests/CMakeLists.txt registers those runs).
+json with_test_solver(json scene) {
+  if (const char* method = std::getenv("LPM_TEST_SOLVER"))
+    if (!scene.contains("solver") || !scene["solver"].contains("method"))
+      scene["solver"]["method"] = method;
+  return scene;
+}
+
+Run run(const json& scene_in, const std::string& name, int threads = 2) {
+  const json scene = with_test_solver(scene_in);
   auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), name + ".json"));
   lpm::app::RunOptions options;
   options.output_directory =
@@ -409,4 +420,42 @@ TEST_CASE(
                                   << 100 * (fracture_energy[1] / fracture_energy[0] - 1) << " %");
   CHECK(std::abs(dissipated[1] / dissipated[0] - 1) < 0.10);
   CHECK(std::abs(fracture_energy[1] / fracture_energy[0] - 1) < 0.10);
+}
+
+TEST_CASE(
+    "one equilibrium whichever solver: ADR, Newton-PCG and Newton-factor give the same first break "
+    "and peak on a notched cross-ply with scatter") {
+  // Edge-notched [0/90]s coupon 1.5 × 0.75 × 1 mm, R = 0.0625 (2 layers per ply, 2 304
+  // particles), 2 % strength scatter: the breaking sequence depends on which bond is most critical
+  // at each converged state, so the methods must agree on the equilibria, not only on the elastic
+  // response. Targets (the failure-at-scale issue): first-break load within 0.2 %, peak within
+  // 0.5 %.
+  std::vector<double> first, peak;
+  for (const char* method : {"adr", "newton-pcg", "newton-factor"}) {
+    auto scene =
+        coupon(0.0625, 1.5, 0.75, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.02, 20);
+    scene["specimen"]["cutouts"] = {
+        {{"type", "notch"}, {"from", {0.75, 0.0}}, {"to", {0.75, 0.25}}}};
+    scene["failure"]["scatter"] = 0.02;
+    scene["failure"]["stop_at_load_fraction"] = 0.8;
+    scene["solver"]["method"] = method;
+    const auto r = run(scene, std::string("methods_") + method);
+    const auto row = first_break_row(r);
+    REQUIRE(row > 0);
+    REQUIRE(row < r.history.size());
+    first.push_back(fx(r, row - 1));
+    peak.push_back(peak_force(r));
+    MESSAGE(std::string(method) << ": load at the first break " << first.back() << ", peak "
+                                << peak.back() << ", " << r.history.size() << " rows, "
+                                << r.summary.broken_bonds << " bonds, "
+                                << r.summary.total_iterations << " iterations, "
+                                << r.summary.wall_seconds << " s");
+    CHECK(r.symmetric_every_row);
+    CHECK(r.finite_every_row);
+  }
+  for (std::size_t m = 1; m < first.size(); ++m) {
+    CAPTURE(m);
+    CHECK(std::abs(first[m] / first[0] - 1) < 0.002);
+    CHECK(std::abs(peak[m] / peak[0] - 1) < 0.005);
+  }
 }

@@ -54,6 +54,13 @@ struct RelaxationSettings {
   /// the iteration budget (so "not converged" always means max_iterations were used).
   int max_newton_steps = 50;
   FactorSettings factor;
+  /// Shortcut for states that need not be converged to `tolerance`: the first time the relative
+  /// residual is below `early_exit_tolerance`, `early_exit` is asked (with the internal forces of
+  /// that state) whether to stop there; if it says yes, relax() returns with `early_exit` set. The
+  /// run driver uses it after the last failure row, once the load has clearly fallen below the
+  /// stop fraction: relaxing loose fragments to 1e-6 would change nothing the history reports.
+  double early_exit_tolerance = 0;
+  std::function<bool(const std::vector<double>& internal_force)> early_exit;
 };
 
 struct RelaxationStats {
@@ -72,6 +79,7 @@ struct RelaxationStats {
   std::int64_t factorizations = 0;
   std::int64_t cg_iterations = 0;
   bool factor_unavailable = false;
+  bool early_exit = false;  // stopped by settings.early_exit (residual above the tolerance)
 };
 
 /// Called every `progress_every` iterations with (iteration, residual / reference).
@@ -101,11 +109,12 @@ class DynamicRelaxation {
   /// Total force evaluations so far.
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
-  /// newton_factor: refactor at the next solve if bonds broke since the last factor. The run
-  /// driver calls it at the start of every load step, so the factor in use at the start of any
-  /// step is that of its bond states, as in a restarted run (bitwise restarts).
+  /// newton_factor: refactor at the next solve if bonds broke since the last factor or the
+  /// lattice is damaged (its factor depends on the state then). The run driver calls it at the
+  /// start of every load step, so the factor in use at the start of any step is that of the step's
+  /// starting state, as in a restarted run (bitwise restarts).
   void refresh_preconditioner() {
-    if (bonds_changed_since_factor_) factor_stale_ = true;
+    if (bonds_changed_since_factor_ || damaged_) factor_stale_ = true;
   }
   /// The factor (estimate, timings) for reports; null before the first newton_factor solve.
   const SparseCholesky* factor() const { return factor_ ? factor_.get() : nullptr; }
@@ -130,7 +139,11 @@ class DynamicRelaxation {
                            const RelaxationSettings& settings, const ProgressCallback& progress,
                            RelaxationStats& stats);
   /// Assemble and factor the stiffness at the current bond states. False if it cannot be used.
-  bool build_factor(const RelaxationSettings& settings, RelaxationStats& stats);
+  bool build_factor(const std::vector<double>& u, const RelaxationSettings& settings,
+                    RelaxationStats& stats);
+  /// settings.early_exit, asked at most once per relax() (early_exit_asked_).
+  bool take_early_exit(const RelaxationSettings& settings, double residual, double reference);
+  bool early_exit_asked_ = false;
   /// ‖r‖ on free DOFs and max(‖reactions‖, ‖applied‖, floor) for the current evaluation.
   std::pair<double, double> residual_norms(double load_factor);
 
@@ -154,6 +167,7 @@ class DynamicRelaxation {
   std::vector<std::uint8_t> constrained_;
   std::vector<double> cg_preconditioned_;
   bool factor_stale_ = true, bonds_changed_since_factor_ = true, factor_refused_ = false;
+  bool damaged_ = false;  // some bond was broken at the last factorisation
 };
 
 }  // namespace lpm::solver
