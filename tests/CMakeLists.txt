@@ -21,3 +21,11 @@ foreach(concern IN LISTS LPM_TEST_CONCERNS)
     endif()
   endif()
 endforeach()
+
+# The failure suite with each explicitly chosen method (its scenes use the default, auto, in the
+# runs above): long, not in CI (tools/test-long runs them).
+foreach(method adr newton-pcg newton-factor)
+  add_test(NAME failure-with-${method} COMMAND test_failure)
+  set_tests_properties(failure-with-${method} PROPERTIES ENVIRONMENT "LPM_TEST_SOLVER=${method}"
+                       LABELS "long" TIMEOUT 3600)
+endforeach()

@@ -631,7 +631,7 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
   if (top.has("solver")) {
     JsonObject solver = top.object("solver");
     const std::string method =
-        solver.choice("method", {"adr", "newton-pcg", "newton-factor", "auto"}, "adr");
+        solver.choice("method", {"adr", "newton-pcg", "newton-factor", "auto"}, "auto");
     scene.solver.method = method == "adr"             ? SolverMethod::adr
                           : method == "newton-pcg"    ? SolverMethod::newton_pcg
                           : method == "newton-factor" ? SolverMethod::newton_factor

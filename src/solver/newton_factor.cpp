@@ -138,6 +138,13 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
     for (std::ptrdiff_t k = 0; k < m; ++k)
       if (!free(static_cast<std::size_t>(k))) z[k] = 0.0;
   };
+  // A Newton iteration that gives up hands over to ADR from where it started: its steps along
+  // the near-null directions of mechanisms can leave displacements ADR would take long to undo.
+  start_displacement_ = u;
+  auto give_up = [&] {
+    u = start_displacement_;
+    return false;
+  };
   double previous_residual = std::numeric_limits<double>::infinity();
   int slow_steps = 0;
   double step_fraction = 1;  // of the last Newton step x still applied (backtracking)
@@ -163,7 +170,9 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       std::fprintf(stderr, "[newton %d] residual %.3e ref %.3e its %lld\n", newton, residual,
                    reference, static_cast<long long>(stats.iterations));
     if (!std::isfinite(residual) || !std::isfinite(reference))
-      throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
+      throw RunError("relaxation diverged: non-finite forces after " +
+                     std::to_string(stats.iterations - 1) +
+                     " iterations (at the start of a Newton step)");
     if (residual <= settings.tolerance * reference) {
       stats.converged = true;
       return true;
@@ -177,11 +186,11 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
     previous_residual = residual;
     if (newton >= settings.max_newton_steps || slow_steps >= 2) {
       stats.newton_stalled = true;
-      return false;
+      return give_up();
     }
     if (factor_stale_ && !build_factor(u, settings, stats)) {
       stats.factor_unavailable = true;
-      return false;
+      return give_up();
     }
     // Inexact Newton: solve to 1e-3 of the current residual (the factor makes that cheap), never
     // below half the final tolerance.
@@ -210,7 +219,7 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       // geometric stiffness is negative): keep the part of the step found so far (truncated CG,
       // a descent direction) and let Newton go on; with nothing found yet, ADR finishes.
       if (!(pq > 1e-14 * rz)) {
-        if (cg == 1) return false;
+        if (cg == 1) return give_up();
         break;
       }
       const double alpha = rz / pq;

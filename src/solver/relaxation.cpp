@@ -284,7 +284,9 @@ bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_fac
     stats.newton_steps = newton;
     if (!std::isfinite(residual) ||
         !std::isfinite(reference))  // reference: reactions (prescribed DOFs) too
-      throw RunError("relaxation diverged: non-finite forces at the start of a Newton step");
+      throw RunError("relaxation diverged: non-finite forces after " +
+                     std::to_string(stats.iterations - 1) +
+                     " iterations (at the start of a Newton step)");
     if (residual <= settings.tolerance * reference) {
       stats.converged = true;
       return true;

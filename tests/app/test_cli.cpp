@@ -138,11 +138,11 @@ TEST_CASE("bad input exits with code 2 and a message") {
 TEST_CASE("relaxation that cannot converge in max_iterations exits 1 with a message") {
   const auto dir = scratch("maxit");
   std::string scene = kCoupon;
-  scene.replace(scene.find("\"output\""), 8, "\"solver\": {\"max_iterations\": 10}, \"output\"");
+  scene.replace(scene.find("\"output\""), 8, "\"solver\": {\"max_iterations\": 2}, \"output\"");
   std::ofstream(dir / "maxit.json") << scene;
   const auto r =
       run("--config " + (dir / "maxit.json").string() + " --output " + (dir / "o").string(), dir);
   CHECK(r.exit_code == 1);
-  CHECK(r.err.find("did not converge in 10 iterations") != std::string::npos);
+  CHECK(r.err.find("did not converge in 2 iterations") != std::string::npos);
   fs::remove_all(dir);
 }

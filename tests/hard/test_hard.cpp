@@ -739,6 +739,7 @@ TEST_CASE(
       12, 2, clamped_bar_boundary({{"displacement", {{"x", 0.01}}}, {"fix", {"y", "z"}}}), 2);
   json elastic = scene;
   elastic.erase("failure");
+  elastic["solver"] = {{"method", "adr"}};  // the explicit step is what is made unstable
   auto model = lpm::test::model_from(elastic.dump());
   lpm::app::RunOptions options;
   options.output_directory = scratch("unstable_lib");

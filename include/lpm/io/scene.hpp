@@ -106,7 +106,7 @@ enum class FactorStencil { local, tangent };
 const char* solver_method_name(SolverMethod m);
 
 struct SolverSpec {
-  SolverMethod method = SolverMethod::adr;
+  SolverMethod method = SolverMethod::automatic;
   FactorStencil factor_stencil = FactorStencil::local;
   double tolerance = 1e-6;
   std::int64_t max_iterations = 200000;
