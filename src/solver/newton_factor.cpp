@@ -103,6 +103,12 @@ bool DynamicRelaxation::build_factor(const std::vector<double>& u,
   }
   const bool ok = factor_->factorize(factor_matrix_);
   ++stats.factorizations;
+  if (factor_->factorizations() == 1) {
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "solver: first factorisation " << factor_->last_factor_seconds() << " s";
+    note(msg.str());
+  }
   factor_stale_ = false;
   bonds_changed_since_factor_ = false;
   if (!ok) {

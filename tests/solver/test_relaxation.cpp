@@ -270,3 +270,40 @@ TEST_CASE(
           0);  // Newton with the factor preconditioner (its factorisation included)
   }
 }
+
+TEST_CASE("newton-factor: a factor that would not fit is refused before it is computed, ADR runs") {
+  PatchProblem p(kIM7);
+  solver::DynamicRelaxation relax(p.model.view(), p.model.boundary);
+  std::vector<std::string> notes;
+  relax.on_message = [&](const std::string& text) { notes.push_back(text); };
+  std::vector<double> u(3 * p.model.particles.size(), 0.0);
+  solver::RelaxationSettings settings;
+  settings.method = solver::Method::newton_factor;
+  settings.tolerance = 1e-9;
+  settings.factor.memory_limit_bytes = 1000;  // far below any factor
+  const auto stats = relax.relax(u, 1.0, settings);
+  CHECK(stats.converged);
+  CHECK(stats.factor_unavailable);
+  CHECK(stats.fell_back_to_adr);
+  CHECK(stats.factorizations == 0);
+  CHECK(relax.factor() == nullptr);
+  REQUIRE(!notes.empty());
+  CHECK(notes[0].find("exceeds the limit") != std::string::npos);
+  CHECK(notes[0].find("using adr") != std::string::npos);
+  // With room for it: factored once, a handful of iterations, the same equilibrium.
+  solver::DynamicRelaxation relax2(p.model.view(), p.model.boundary);
+  std::vector<double> v(u.size(), 0.0);
+  settings.factor.memory_limit_bytes = 0;
+  const auto s2 = relax2.relax(v, 1.0, settings);
+  CHECK(s2.converged);
+  CHECK_FALSE(s2.fell_back_to_adr);
+  CHECK(s2.factorizations == 1);
+  CHECK(s2.iterations < 40);
+  double diff = 0, scale = 0;
+  for (std::size_t k = 0; k < u.size(); ++k)
+    diff = std::max(diff, std::abs(u[k] - v[k])), scale = std::max(scale, std::abs(u[k]));
+  CHECK(diff < 1e-6 * scale);
+  // A second relaxation with the same bond states reuses the factor.
+  const auto s3 = relax2.relax(v, 1.0, settings);
+  CHECK(s3.factorizations == 0);
+}
