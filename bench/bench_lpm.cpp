@@ -839,7 +839,7 @@ int main(int argc, char** argv) {
             if (ti == 0) {
               first_u = uu;
             } else {
-              // SPEC.md: results do not depend on the thread count.
+              // docs/cli.md: results do not depend on the thread count.
               e["bitwise_equal_to_first_thread_count"] = (uu == first_u);
             }
             rj.push_back(e);

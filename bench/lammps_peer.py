@@ -2,14 +2,14 @@
 """LAMMPS peer for bench_lpm (issue "Performance", part 2).
 
 For the isotropic Cauchy material (nu = 0.25, every nonlocal T = 0) lpm-dr is a plain harmonic
-spring network with bond energy (k/4)·ΔL² (THEORY.md §3), i.e. LAMMPS `bond_style harmonic`
+spring network with bond energy (k/4)·ΔL² (docs/theory.md §3), i.e. LAMMPS `bond_style harmonic`
 with K = k/4 in LAMMPS's E = K (r − r0)² convention. This script
 
   * regenerates the identical simple-cubic lattice as a LAMMPS data file (atom_style bond):
     same particle order as lpm::lattice::fill_specimen (the shortest axis varies fastest), every
     nearest (type 1, r0 = 2R) and second-nearest (type 2, r0 = 2√2 R) pair bonded, K = k/4 of
     each shell's spring constant; the order is checked against the site indices bench_lpm wrote;
-  * checks k three ways: THEORY.md §3 (k1 = k7 = 4RG), the value bench_lpm read from the library,
+  * checks k three ways: docs/theory.md §3 (k1 = k7 = 4RG), the value bench_lpm read from the library,
     and `lpm-dr --validate` on the same scene;
   * applies the same boundary conditions: x- face layer fixed, x+ face layer displaced along x
     (y, z held), both excluded from the minimisation with `fix setforce 0 0 0`;
@@ -366,7 +366,7 @@ def main():
         log(f"[lammps] {sc['name']}: {n} particles")
         entry = {"name": sc["name"], "particles": n, "grid": sc["grid"]}
 
-        # Spring constants: THEORY.md §3, the library (via bench_lpm), lpm-dr --validate.
+        # Spring constants: docs/theory.md §3, the library (via bench_lpm), lpm-dr --validate.
         E, nu = 1000.0, 0.25  # bench_lpm's Cauchy material
         k_theory = 4.0 * R * E / (2.0 * (1.0 + nu))
         k_lib = (sc["ply_springs"][0]["k"][0], sc["ply_springs"][0]["k"][3])

@@ -355,7 +355,7 @@ def main():
     checks = [sc for sc in lmp["scenes"] if sc.get("k_validate")]
     if checks:
         sc = checks[0]
-        w(f"Spring constants: THEORY.md §3 gives k = 4RG = {g(sc['k_theory'], 6)}; the library (bench_lpm) gives "
+        w(f"Spring constants: docs/theory.md §3 gives k = 4RG = {g(sc['k_theory'], 6)}; the library (bench_lpm) gives "
           f"k1 = {g(sc['k_library'][0], 6)}, k7 = {g(sc['k_library'][1], 6)}; `lpm-dr --validate` prints k1 = "
           f"{g(sc['k_validate'][0], 6)}, k7 = {g(sc['k_validate'][1], 6)}; LAMMPS K = k/4 = {g(sc['bond_K'][0], 6)} "
           f"(r0 = {g(sc['bond_r0'][0], 6)}) and {g(sc['bond_K'][1], 6)} (r0 = {g(sc['bond_r0'][1], 6)}).")
@@ -364,7 +364,7 @@ def main():
           if "bitwise_equal_to_first_thread_count" in r]
     if eq:
         w(f"lpm-dr's equilibrium fields with 1 and 2 threads were bitwise identical in {sum(eq)} of {len(eq)} "
-          "relaxations (SPEC.md: results do not depend on the thread count).")
+          "relaxations (docs/cli.md: results do not depend on the thread count).")
         w("")
 
     # ---------------------------------------------------------------- 7. callgrind
@@ -499,8 +499,8 @@ def main():
     cauchy = [(sc, r) for sc, r in rel if sc["material"] == "cauchy"]
     if ortho and cauchy:
         w("- **Conditioning.** Iterations to equilibrium grow with size (∝ span in lattice spacings for ADR, "
-          "THEORY.md §8): " + ", ".join(f"{sc['name']} {r['iterations']}" for sc, r in cauchy + ortho)
-          + ". THEORY.md §8 measured 5–30× fewer evaluations for Jacobi-PCG than ADR on its lattices, but on "
+          "docs/theory.md §8): " + ", ".join(f"{sc['name']} {r['iterations']}" for sc, r in cauchy + ortho)
+          + ". docs/theory.md §8 measured 5–30× fewer evaluations for Jacobi-PCG than ADR on its lattices, but on "
             "these blocks the engine's Newton-PCG needs about as many CG iterations as ADR needs steps (above): for "
             "slender laminates a stronger preconditioner (e.g. geometric multigrid on the regular lattice) would "
             "change the picture more than any kernel tuning.")

@@ -66,7 +66,7 @@ METHOD = """
 * **Material of the Pagano problems**: E1/E2 = 25, E3 = E2, G12 = G13 = 0.5 E2, G23 = 0.2 E2,
   ν12 = ν13 = ν23 = 0.25 (E2 = 10⁶, h = 1, q0 = 1). **`lpm-dr --validate` accepts it as specified**:
   k3 = k5 = 4R(C22 − C23 − G12) = 4R·(0.80 − 0.50)·E2 = 4R·0.30 E2 > 0, stability margin
-  min(k1,k3,k5)/max = 1.22 % (k1 = 4R·24.57 E2). THEORY.md §4's shortcut "G23 > G12/2" (which this
+  min(k1,k3,k5)/max = 1.22 % (k1 = 4R·24.57 E2). docs/theory.md §4's shortcut "G23 > G12/2" (which this
   material would fail, 0.2 < 0.25) assumes transverse isotropy, C22 − C23 = 2G23; Pagano's ply is not
   transversely isotropic (G23 = 0.2 E2 ≠ E2/(2(1+ν23)) = 0.4 E2), and C22 − C23 = E2/(1+ν23) does not
   depend on G23. So no variant was needed, and the exact solutions are for the material as given.

@@ -1,4 +1,4 @@
-// lpm-dr: the command-line front end (SPEC.md "Command line"). Everything physical lives in the
+// lpm-dr: the command-line front end (docs/cli.md "Command line"). Everything physical lives in the
 // library; this file parses flags, maps errors to exit codes and forwards signals.
 #include <omp.h>
 
@@ -91,7 +91,7 @@ std::string megabytes(std::uintmax_t bytes) {
   return buf;
 }
 
-// Checkpoints and VTK snapshots of a run (SPEC.md: vtk/, checkpoint.h5; --restart).
+// Checkpoints and VTK snapshots of a run (docs/cli.md: vtk/, checkpoint.h5; --restart).
 class RunOutput {
  public:
   RunOutput(const lpm::app::Model& model, lpm::io::ModelIdentity identity,

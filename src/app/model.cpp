@@ -97,7 +97,7 @@ Model build_model(const io::Scene& scene) {
         " particles, more than the 67 million one process supports (bond indices are 32-bit)");
   }
 
-  // Per-ply material: C, spring constants, stability (THEORY.md §3–4).
+  // Per-ply material: C, spring constants, stability (docs/theory.md §3–4).
   std::vector<material::SpringConstants> springs;
   std::vector<double> angles;
   for (std::size_t p = 0; p < scene.plies.size(); ++p) {
@@ -113,7 +113,7 @@ Model build_model(const io::Scene& scene) {
       msg << "laminate.plies[" << p << "].angle = " << ply.angle
           << ": only 0° and 90° plies are supported so far (their rotated lattices coincide with "
              "the "
-             "global one, THEORY.md §6)";
+             "global one, docs/theory.md §6)";
       throw InputError(msg.str());
     }
     info.C = material::stiffness_matrix(mat.constants, where);

@@ -377,7 +377,7 @@ Simulation::Outcome Simulation::advance(double lambda_target,
   progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
 
   // Converge first, then break the most critical bond(s), re-relax at the same load, repeat
-  // (THEORY.md §8).
+  // (docs/theory.md §8).
   if (failure) {
     const auto view = model_.view();
     int rebalances = 0;

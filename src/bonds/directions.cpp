@@ -25,7 +25,7 @@ material::Family family_in_ply(int direction, double angle_degrees) {
   if (!angle_supported(angle_degrees)) {
     throw InputError("ply angle " + std::to_string(angle_degrees) +
                      "° is not supported yet: only 0° and 90° plies (whose rotated lattices "
-                     "coincide with the global one, THEORY.md §6) are implemented");
+                     "coincide with the global one, docs/theory.md §6) are implemented");
   }
   const auto& dir = kDirections[direction];
   // Rotate the offset into the material frame: m1 along the fibre, m2 in-plane transverse.

@@ -33,7 +33,7 @@ DamageGroup damage_group(const app::Model& m, std::size_t i, std::uint32_t b) {
 
 namespace {
 
-// Energy calibration (THEORY.md §9): a crack plane normal to material axis n cuts, per 4R² of
+// Energy calibration (docs/theory.md §9): a crack plane normal to material axis n cuts, per 4R² of
 // area, one axial bond and four diagonals: G_c·4R² = R² s_c² (k_n + 4 k_d + 4 k_d').
 double energy_stretch(const material::SpringConstants& s, int normal_axis, double Gc,
                       double radius) {

@@ -65,7 +65,7 @@ inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, doub
 namespace {
 
 // Bond geometry that never changes, per direction: reference bond vector and rest length
-// (THEORY.md §1), gathered into one small table (18 × 5 values, L1-resident) per call so the inner
+// (docs/theory.md §1), gathered into one small table (18 × 5 values, L1-resident) per call so the inner
 // loops index it by the bond end's direction byte instead of chasing offset[d],
 // kDirections[d].shell and rest_length[shell].
 struct DirectionTable {

@@ -18,7 +18,7 @@ bool SpringConstants::all_T_zero() const {
 SpringConstants spring_constants(const Stiffness& C, double radius, Closure closure) {
   const double R4 = 4.0 * radius;
   SpringConstants s;
-  // Local springs: unique (THEORY.md §3, paper's Eq. 6).
+  // Local springs: unique (docs/theory.md §3, paper's Eq. 6).
   s.k[0] = R4 * (C(0, 0) - C(0, 1) - C(0, 2) + C(1, 2) - C(3, 3));
   s.k[1] = R4 * (C(1, 1) - C(0, 1) - C(1, 2) + C(0, 2) - C(4, 4));
   s.k[2] = R4 * (C(2, 2) - C(0, 2) - C(1, 2) + C(0, 1) - C(5, 5));
@@ -55,7 +55,7 @@ std::string stability_violation(const SpringConstants& s, const EngineeringConst
       std::ostringstream why;
       why << names[f] << " = " << s.k[f]
           << " is not positive: the lattice would have a negative-energy checkerboard mode "
-             "(THEORY.md §4) and relaxation would diverge";
+             "(docs/theory.md §4) and relaxation would diverge";
       if (c.transversely_isotropic() && f > 0) {
         // k3 = k5 = 4R(C22 − C23 − G12) and C22 − C23 = E2/(1 + nu23) = 2·G23 for a transversely
         // isotropic ply whose G23 is consistent with E2 and nu23.

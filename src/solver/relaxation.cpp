@@ -42,7 +42,7 @@ void DynamicRelaxation::update_masses() {
   // Gerschgorin bound of the stiffness row of DOF (i, α):
   //   Σ_b |e_bα| Σ_b' |∂F_b/∂ΔL_b'| · 2 Σ_β |e_b'β|
   // where b' runs over b itself and the other bonds of the same shell at both ends of b
-  // (the nonlocal couplings; THEORY.md §5 gives ∂F_b/∂ΔL_b' = (T_b + T_b')/8 at a shared end).
+  // (the nonlocal couplings; docs/theory.md §5 gives ∂F_b/∂ΔL_b' = (T_b + T_b')/8 at a shared end).
   const auto& c = *view_.constants;
   double unit_abs_sum[kNumDirections];
   double unit_abs[kNumDirections][3];

@@ -1,4 +1,4 @@
-// End-to-end checkpoint/restart (SPEC.md: SIGINT/SIGTERM, --restart, checkpoint.h5, vtk/): the
+// End-to-end checkpoint/restart (docs/cli.md: SIGINT/SIGTERM, --restart, checkpoint.h5, vtk/): the
 // lpm-dr binary is interrupted by signals (SIGTERM, SIGINT, SIGKILL), resumed with --restart, and
 // the finished run must be bitwise identical to an uninterrupted one (history.csv without the
 // wall_seconds column, summary.json without wall_seconds, final state, the .vtu files); damaged

@@ -26,7 +26,7 @@ TEST_CASE("directions: opposites pair up, shells have 6 and 12 members") {
   CHECK(shell_count[1] == 12);
 }
 
-TEST_CASE("a 90 degree ply permutes the families (THEORY.md section 6)") {
+TEST_CASE("a 90 degree ply permutes the families (docs/theory.md section 6)") {
   auto fam = [](int dx, int dy, int dz, double angle) {
     return bonds::family_in_ply(bonds::direction_index(dx, dy, dz), angle);
   };

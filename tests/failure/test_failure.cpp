@@ -1,4 +1,4 @@
-// Progressive failure against the references of THEORY.md §9 and the acceptance criteria:
+// Progressive failure against the references of docs/theory.md §9 and the acceptance criteria:
 // ply strengths (UD 0°, UD 90°), first-ply and final failure of a [0/90]s coupon (CLT), a
 // double-cantilever beam (corrected beam theory) and the breaking protocol (batch vs single
 // bond, bond symmetry after every row, no NaN).
@@ -397,7 +397,7 @@ TEST_CASE(
   // 2 layers through the thickness) and R = 0.0625 (2 048), opened to ±0.03 mm: the crack has run
   // about two thirds of the ligament. Compared: the energy dissipated, W − U (external work minus
   // the strain energy left), and the same per unit of new crack area (broken matrix bonds × 4R²),
-  // i.e. the lattice's fracture energy. THEORY §9's s_c ∝ R^-½ is what makes them independent of R.
+  // i.e. the lattice's fracture energy. docs/theory.md §9's s_c ∝ R^-½ is what makes them independent of R.
   std::vector<double> dissipated, fracture_energy;
   for (const double R : {0.125, 0.0625}) {
     const auto r = run(compact_tension(R, 0.03, 30), "ct" + std::to_string(R));

@@ -1,5 +1,5 @@
 // The force kernel against the energy it must derive from (finite differences), Newton's third
-// law, objectivity, and the homogeneous-strain patch test against C:ε (THEORY.md §2, §5, §7).
+// law, objectivity, and the homogeneous-strain patch test against C:ε (docs/theory.md §2, §5, §7).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -62,7 +62,7 @@ TEST_CASE(
 }
 
 TEST_CASE("the per-particle shortcut T_ij*S_i is not what the kernel computes") {
-  // Guard against the non-variational form (THEORY.md §5): with nonzero T the symmetric form's
+  // Guard against the non-variational form (docs/theory.md §5): with nonzero T the symmetric form's
   // forces must be derivable from the energy, which the FD test checks; here we only check that
   // the nonlocal terms matter at all, so the FD test is not passing trivially.
   auto m = test::model_from(test::block_scene(4, 4, kCrossPly, test::kMonitor));
@@ -122,7 +122,7 @@ TEST_CASE(
     "patch test: a homogeneous strain gives the virial stress C:eps in the bulk of a 0 and a 90 "
     "ply") {
   // Deep interior particles of a homogeneously strained block must carry exactly σ = C:ε
-  // (THEORY.md §3 constants, §7 virial), for a generic orthotropic ply and both closures.
+  // (docs/theory.md §3 constants, §7 virial), for a generic orthotropic ply and both closures.
   const std::string generic =
       R"({"G": { "E1": 140000, "E2": 11000, "E3": 9000, "G12": 5500, "G13": 4800,
     "G23": 3600, "nu12": 0.28, "nu13": 0.31, "nu23": 0.42, "closure": "CLOSURE" }})";
@@ -175,7 +175,7 @@ TEST_CASE(
 TEST_CASE(
     "a ply with k3 < 0 has a negative-energy checkerboard mode (why the stability check exists)") {
   // Build the constants of an unstable ply directly (the model refuses such a material) and show
-  // the zone-corner mode u ∝ (-1)^(i+j+k) e2 lowers the energy (THEORY.md §4).
+  // the zone-corner mode u ∝ (-1)^(i+j+k) e2 lowers the energy (docs/theory.md §4).
   auto m = test::model_from(test::block_scene(
       8, 8, R"([{"material": "IM7", "angle": 0, "thickness": 8}])", test::kMonitor));
   material::EngineeringConstants bad{171420, 9080, 9080, 7170, 7170,

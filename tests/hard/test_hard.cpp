@@ -243,7 +243,7 @@ TEST_CASE(
 
 // ---------------------------------------------------------------------------------------------
 namespace {
-/// IM7-like ply whose C22 − C23 − G12 = margin · G12 (THEORY §4: k3 = k5 = 4R(C22 − C23 − G12)).
+/// IM7-like ply whose C22 − C23 − G12 = margin · G12 (docs/theory.md §4: k3 = k5 = 4R(C22 − C23 − G12)).
 /// For a transversely isotropic ply C22 − C23 = E2/(1 + ν23), so ν23 = E2/((1 + margin) G12) − 1;
 /// G23 is the consistent E2/(2(1 + ν23)).
 json near_limit_material(double margin) {

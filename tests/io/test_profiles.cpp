@@ -178,7 +178,7 @@ TEST_CASE(
     CHECK(r[3] == doctest::Approx(e * r[0]));
     CHECK(r[4] == 0.0);
   }
-  // The stress columns are the bond virial of the same particles (THEORY §7, tested in
+  // The stress columns are the bond virial of the same particles (docs/theory.md §7, tested in
   // tests/forces).
   std::vector<double> sums(forces::kShellSumStride * model.particles.size()),
       stress(6 * model.particles.size());

@@ -42,7 +42,7 @@ TEST_CASE("non-positive-definite materials are refused, naming the failing condi
 }
 
 TEST_CASE("a material that satisfies the Cauchy relations has no nonlocal springs") {
-  // Isotropic with nu = 1/4 satisfies C12 = C44 (THEORY.md §3: then the model is a plain spring
+  // Isotropic with nu = 1/4 satisfies C12 = C44 (docs/theory.md §3: then the model is a plain spring
   // network).
   const auto s = spring_constants(stiffness_matrix(EngineeringConstants::isotropic(200e9, 0.25)),
                                   1e-3, Closure::tensor);

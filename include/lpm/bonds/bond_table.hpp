@@ -50,7 +50,7 @@ void apply_surface_correction(BondTable& bonds, const lattice::Grid& grid,
 /// Number of bonds (pairs) a notch removes, for the summary.
 std::size_t count_pairs(const BondTable& bonds);
 
-/// Per-ply constants by direction: k[ply * 18 + d], T[ply * 18 + d] (THEORY.md §5: each bond end
+/// Per-ply constants by direction: k[ply * 18 + d], T[ply * 18 + d] (docs/theory.md §5: each bond end
 /// uses its own particle's ply). Rest length per shell.
 struct BondConstants {
   int num_plies = 0;

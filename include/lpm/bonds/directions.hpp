@@ -1,6 +1,6 @@
 #pragma once
-// The 18 bond directions of the simple-cubic lattice (THEORY.md §1) and which ply family a
-// direction belongs to for a 0° or 90° ply (THEORY.md §6).
+// The 18 bond directions of the simple-cubic lattice (docs/theory.md §1) and which ply family a
+// direction belongs to for a 0° or 90° ply (docs/theory.md §6).
 #include <array>
 #include <cstdint>
 

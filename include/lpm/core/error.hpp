@@ -1,5 +1,5 @@
 #pragma once
-// Error kinds map onto the CLI's exit codes (SPEC.md): bad input → 2, a run that failed → 1.
+// Error kinds map onto the CLI's exit codes (docs/cli.md): bad input → 2, a run that failed → 1.
 #include <stdexcept>
 #include <string>
 

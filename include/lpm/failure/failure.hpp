@@ -1,5 +1,5 @@
 #pragma once
-// Progressive failure by critical bond stretch (THEORY.md §8–§9): per-bond-end critical stretches
+// Progressive failure by critical bond stretch (docs/theory.md §8–§9): per-bond-end critical stretches
 // from the plies' (and the interface's) failure data, and the breaking step.
 #include <array>
 #include <cstdint>

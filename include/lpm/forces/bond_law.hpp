@@ -1,5 +1,5 @@
 #pragma once
-// The LPM bond law (THEORY.md §2, §5) as small inline functions; the loops live in forces.hpp.
+// The LPM bond law (docs/theory.md §2, §5) as small inline functions; the loops live in forces.hpp.
 #include <cmath>
 
 namespace lpm::forces {

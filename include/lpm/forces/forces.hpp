@@ -65,14 +65,14 @@ struct BlockEpilogue {
 void internal_forces(const LatticeView& view, const double* displacement, double* shell_sums,
                      double* force, const BlockEpilogue& epilogue);
 
-/// Total strain energy E = Σ_p Σ_s U_p,s (THEORY.md §2), fixed-order sum. Needs the shell sums.
+/// Total strain energy E = Σ_p Σ_s U_p,s (docs/theory.md §2), fixed-order sum. Needs the shell sums.
 double strain_energy(const LatticeView& view, const double* displacement, const double* shell_sums);
 
 /// Per-particle energy (for tests and output).
 void particle_energy(const LatticeView& view, const double* displacement, const double* shell_sums,
                      double* energy);
 
-/// Bond-virial stress per particle, 6 per particle (xx, yy, zz, yz, xz, xy), THEORY.md §7.
+/// Bond-virial stress per particle, 6 per particle (xx, yy, zz, yz, xz, xy), docs/theory.md §7.
 void virial_stress(const LatticeView& view, const double* displacement, const double* shell_sums,
                    double particle_volume, double* stress);
 

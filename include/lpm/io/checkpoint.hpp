@@ -1,5 +1,5 @@
 #pragma once
-// Run checkpoints (SPEC.md: checkpoint.h5, --restart). A checkpoint holds everything a resumed
+// Run checkpoints (docs/cli.md: checkpoint.h5, --restart). A checkpoint holds everything a resumed
 // run needs to repeat the arithmetic of an uninterrupted one — app::RunState (every field, all
 // history rows) and the bond states — plus the identity of the model it belongs to, so a
 // checkpoint of another scene or of an edited model is refused with a message saying which.

@@ -1,5 +1,5 @@
 #pragma once
-// history.csv (SPEC.md "Output directory"): one row per converged state.
+// history.csv (docs/cli.md "Output directory"): one row per converged state.
 #include <array>
 #include <cstdint>
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
 // Displacement and stress along lattice lines and planes (output.profiles, docs/config.md):
 // profiles/<name>.csv with columns x,y,z,ux,uy,uz,sxx,syy,szz,syz,sxz,sxy,ply, one row per
-// particle (reference position, displacement, bond-virial stress of THEORY.md §7, ply index).
+// particle (reference position, displacement, bond-virial stress of docs/theory.md §7, ply index).
 #include <cstdint>
 #include <filesystem>
 #include <vector>

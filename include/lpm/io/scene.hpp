@@ -1,5 +1,5 @@
 #pragma once
-// The scene: everything a config file describes (SPEC.md "Config"), already validated for types
+// The scene: everything a config file describes (docs/config.md), already validated for types
 // and ranges. Geometry-dependent checks (empty regions, cut-outs off the specimen) happen when
 // the model is built.
 #include <array>
@@ -17,7 +17,7 @@ namespace lpm::io {
 enum class Units { SI, mm_N_MPa };
 const char* units_name(Units u);
 
-/// How a ply's (or the interface's) critical bond stretches are derived (THEORY.md §9).
+/// How a ply's (or the interface's) critical bond stretches are derived (docs/theory.md §9).
 struct FailureCriterion {
   enum class Kind { none, strength, energy, stretch } kind = Kind::none;
   // strength: ply Xt, Yt, S12 (+ optional Zt, S13, S23); interface Zt, S13.

@@ -1,5 +1,5 @@
 #pragma once
-// Particle snapshots of a run state for ParaView (SPEC.md "Output directory", vtk/): the point
+// Particle snapshots of a run state for ParaView (docs/cli.md "Output directory", vtk/): the point
 // data a user asked for in output.fields, computed from the model and a displacement field, and
 // written with write_vtu. Every field is a pure function of (model incl. bond states,
 // displacement), so a resumed run writes the same bytes as an uninterrupted one.
@@ -13,7 +13,7 @@
 //                     group (failure::damage_group), 0 where the particle has none of them
 //   ply               UInt8: ply index, bottom ply = 0
 //   stress            Float64 ×6, VTK's symmetric order xx, yy, zz, xy, yz, xz: bond virial
-//                     (THEORY.md §7, forces::virial_stress)
+//                     (docs/theory.md §7, forces::virial_stress)
 // Points are the current positions (reference + displacement). With output.broken_bonds, every
 // broken bond (pair) is a VTK_LINE cell after the per-particle vertices.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Simple-cubic sites filling the specimen, plies stacked in z (THEORY.md §1, §6).
+// Simple-cubic sites filling the specimen, plies stacked in z (docs/theory.md §1, §6).
 // The particle store is laid out as an owned chunk followed by a halo (empty for now) so a later
 // domain decomposition can reuse it unchanged.
 #include <array>

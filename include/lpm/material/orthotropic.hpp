@@ -1,5 +1,5 @@
 #pragma once
-// Orthotropic ply elasticity: engineering constants → stiffness matrix C (THEORY.md §3).
+// Orthotropic ply elasticity: engineering constants → stiffness matrix C (docs/theory.md §3).
 // Voigt order 11, 22, 33, 23, 13, 12 with engineering shear strains, so C44 = G23, C55 = G13,
 // C66 = G12.
 #include <Eigen/Dense>

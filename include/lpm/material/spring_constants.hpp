@@ -1,6 +1,6 @@
 #pragma once
-// LPM spring constants from a stiffness matrix (THEORY.md §3) and the lattice stability
-// condition (THEORY.md §4).
+// LPM spring constants from a stiffness matrix (docs/theory.md §3) and the lattice stability
+// condition (docs/theory.md §4).
 #include <array>
 #include <string>
 
@@ -8,12 +8,12 @@
 
 namespace lpm::material {
 
-/// Bond families in the ply's own frame (axis 1 = fibre). THEORY.md §1.
+/// Bond families in the ply's own frame (axis 1 = fibre). docs/theory.md §1.
 enum class Family : unsigned char { a1 = 0, a2 = 1, a3 = 2, d12 = 3, d13 = 4, d23 = 5 };
 inline constexpr int kNumFamilies = 6;
 const char* family_name(Family f);
 
-/// How the three free nonlocal parameters are fixed (THEORY.md §3).
+/// How the three free nonlocal parameters are fixed (docs/theory.md §3).
 enum class Closure { tensor, cyclic };
 
 /// Local k and nonlocal T per family; the paper's k1,k3,k5,k7,k11,k15 and T1,...,T15.

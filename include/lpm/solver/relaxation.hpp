@@ -1,6 +1,6 @@
 #pragma once
 // Adaptive dynamic relaxation (Underwood; Kilic & Madenci 2010) with Gerschgorin fictitious
-// masses that include the nonlocal couplings (THEORY.md §8) and ONE global damping coefficient
+// masses that include the nonlocal couplings (docs/theory.md §8) and ONE global damping coefficient
 // from a fixed-order reduction, so results do not depend on the thread count.
 #include <array>
 #include <atomic>
