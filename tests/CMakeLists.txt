@@ -29,3 +29,9 @@ foreach(method adr newton-pcg newton-factor)
   set_tests_properties(failure-with-${method} PROPERTIES ENVIRONMENT "LPM_TEST_SOLVER=${method}"
                        LABELS "long" TIMEOUT 3600)
 endforeach()
+
+# A clone must stand alone: no file cites the model or contract documents kept outside the
+# repository (the project's own are docs/theory.md and docs/cli.md).
+add_test(NAME docs/self-contained
+         COMMAND sh -c "! grep -rlE 'THEORY[.]md|SPEC[.]md|[.][.]/shared' --exclude=CMakeLists.txt src include tests tools bench docs configs README.md"
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
