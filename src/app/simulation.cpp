@@ -259,15 +259,20 @@ void Simulation::fail_unconverged(double lambda, const solver::RelaxationStats& 
   throw RunError(msg.str());
 }
 
+double Simulation::peak_since(std::size_t history_mark) const {
+  double peak = peak_abs_load_;
+  for (std::size_t r = history_mark; r < state_.history.size(); ++r)
+    peak = std::max(peak, std::abs(loaded_force(state_.history[r])));
+  return peak;
+}
+
 std::function<bool(const std::vector<double>&)> Simulation::post_peak_exit(
     std::size_t history_mark) const {
   const double frac = model_.scene.failure.stop_at_load_fraction;
   if (frac <= 0 || loaded_group_ < 0) return {};
   const auto& group = model_.boundary.groups[static_cast<std::size_t>(loaded_group_)];
   if (group.prescription[loaded_axis_] != io::Prescription::displacement) return {};
-  double peak = peak_abs_load_;
-  for (std::size_t r = history_mark; r < state_.history.size(); ++r)
-    peak = std::max(peak, std::abs(loaded_force(state_.history[r])));
+  const double peak = peak_since(history_mark);
   if (peak <= 0) return {};
   // "Clearly below": under half the stop level at a residual of 1e-3 (kEarlyExitTolerance).
   const double level = 0.5 * frac * peak;
@@ -423,9 +428,7 @@ Simulation::Outcome Simulation::advance(double lambda_target,
       }
       // Post-peak stop inside a cascade: the specimen has lost the given fraction of its peak.
       const double frac = model_.scene.failure.stop_at_load_fraction;
-      double peak = peak_abs_load_;
-      for (std::size_t r = history_mark; r < state_.history.size(); ++r)
-        peak = std::max(peak, std::abs(loaded_force(state_.history[r])));
+      const double peak = peak_since(history_mark);
       if (frac > 0 && peak > 0 && std::abs(loaded_force(state_.history.back())) < frac * peak) {
         state_.finished = true;
         break;
@@ -434,8 +437,7 @@ Simulation::Outcome Simulation::advance(double lambda_target,
   }
   state_.lambda_before = state_.lambda;
   state_.lambda = lambda_target;
-  for (std::size_t r = history_mark; r < state_.history.size(); ++r)
-    peak_abs_load_ = std::max(peak_abs_load_, std::abs(loaded_force(state_.history[r])));
+  peak_abs_load_ = peak_since(history_mark);
   return Outcome::accepted;
 }
 

@@ -31,9 +31,9 @@ DynamicRelaxation::DynamicRelaxation(const forces::LatticeView& view,
       shell_sums_(forces::kShellSumStride * n_),
       block_sums_((n_ + core::kReductionBlock - 1) / core::kReductionBlock),
       dots_(n_) {
-  double k_max = 0;
-  for (double k : view.constants->k) k_max = std::max(k_max, std::abs(k));
-  force_scale_ = 1e-14 * k_max * view.constants->rest_length[0];
+  for (double k : view.constants->k)
+    max_spring_constant_ = std::max(max_spring_constant_, std::abs(k));
+  force_scale_ = 1e-14 * max_spring_constant_ * view.constants->rest_length[0];
   update_masses();
 }
 
@@ -111,6 +111,8 @@ void DynamicRelaxation::allocate_newton_work() {
   cg_product_.assign(3 * n_, 0.0);
   cg_step_.assign(3 * n_, 0.0);
   direction_sums_.assign(forces::kShellSumStride * n_, 0.0);
+  cg_preconditioned_.assign(3 * n_, 0.0);
+  start_displacement_.assign(3 * n_, 0.0);
 }
 
 std::vector<double> DynamicRelaxation::masses() const {
@@ -227,10 +229,7 @@ RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_fac
   if (settings.method == Method::newton_pcg || settings.method == Method::newton_factor) {
     allocate_newton_work();
     RelaxationStats stats;
-    const bool done = settings.method == Method::newton_factor
-                          ? relax_newton_factor(u, load_factor, settings, progress, stats)
-                          : relax_newton_pcg(u, load_factor, settings, progress, stats);
-    if (done) return stats;
+    if (relax_newton(u, load_factor, settings, progress, stats)) return stats;
     // Negative curvature or a stalled Newton iteration: continue from where Newton got to with ADR
     // (always stable, needs no definiteness), with the rest of the iteration budget.
     auto adr = relax_adr(u, load_factor, settings, progress, stats.iterations);
@@ -238,7 +237,6 @@ RelaxationStats DynamicRelaxation::relax(std::vector<double>& u, double load_fac
     adr.newton_stalled = stats.newton_stalled;
     adr.fell_back_to_adr = true;
     adr.factorizations = stats.factorizations;
-    adr.cg_iterations = stats.cg_iterations;
     adr.factor_unavailable = stats.factor_unavailable;
     return adr;
   }
@@ -261,106 +259,6 @@ std::pair<double, double> DynamicRelaxation::residual_norms(double load_factor) 
   });
   return {std::sqrt(totals[0]),
           std::max({std::sqrt(totals[1]), std::sqrt(totals[2]), force_scale_, reference_floor_})};
-}
-
-bool DynamicRelaxation::relax_newton_pcg(std::vector<double>& u, double load_factor,
-                                         const RelaxationSettings& settings,
-                                         const ProgressCallback& progress, RelaxationStats& stats) {
-  const auto& kind = boundary_.dof_kind;
-  const auto m = static_cast<std::ptrdiff_t>(3 * n_);
-  auto& p = cg_direction_;
-  auto& q = cg_product_;
-  auto& x = cg_step_;
-  const auto& inverse_mass = inverse_mass_;
-  auto free = [&](std::size_t k) { return kind[k] == loading::kFree && inverse_mass[k] > 0; };
-  double previous_residual = std::numeric_limits<double>::infinity();
-  int slow_steps = 0;
-  for (int newton = 0;; ++newton) {
-    evaluate(u, load_factor);
-    ++stats.iterations;
-    const auto [residual, reference] = residual_norms(load_factor);
-    stats.residual = residual;
-    stats.reference = reference;
-    stats.newton_steps = newton;
-    if (!std::isfinite(residual) ||
-        !std::isfinite(reference))  // reference: reactions (prescribed DOFs) too
-      throw RunError("relaxation diverged: non-finite forces after " +
-                     std::to_string(stats.iterations - 1) +
-                     " iterations (at the start of a Newton step)");
-    if (residual <= settings.tolerance * reference) {
-      stats.converged = true;
-      return true;
-    }
-    if (take_early_exit(settings, residual, reference)) {
-      stats.converged = stats.early_exit = true;
-      return true;
-    }
-    if (stats.iterations >= settings.max_iterations) return true;  // reported as not converged
-    // Stall: near the round-off floor of the residual (or far from the solution) Newton steps stop
-    // paying; ADR takes over instead of giving up with iterations left (which the caller would
-    // report as "did not converge in max_iterations").
-    slow_steps = residual > 0.5 * previous_residual ? slow_steps + 1 : 0;
-    previous_residual = residual;
-    if (newton >= settings.max_newton_steps || slow_steps >= 2) {
-      stats.newton_stalled = true;
-      return false;
-    }
-    // PCG for K·x = r with the Gerschgorin masses as the (Jacobi-like) preconditioner; r is kept in
-    // residual_.
-    const double target = 0.5 * settings.tolerance * reference;
-    auto init = dots_([&](std::size_t i, std::array<double, 3>& acc) {
-      for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
-        x[k] = 0;
-        if (!free(k)) {
-          p[k] = 0;
-          continue;
-        }
-        p[k] = residual_[k] * inverse_mass[k];
-        acc[0] += residual_[k] * p[k];
-      }
-    });
-    double rz = init[0];
-    for (;;) {
-      forces::apply_tangent(view_, u.data(), shell_sums_.data(), p.data(), direction_sums_.data(),
-                            q.data());
-      ++stats.iterations;
-      const double pq = dots_([&](std::size_t i, std::array<double, 3>& acc) {
-        for (std::size_t k = 3 * i; k < 3 * i + 3; ++k)
-          if (free(k)) acc[0] += p[k] * q[k];
-      })[0];
-      if (!(pq > 1e-14 * rz)) {
-        // Not positive definite along p (or singular: a loose fragment): drop this Newton step and
-        // let ADR, which needs no definiteness, finish from the last state.
-        return false;
-      }
-      const double alpha = rz / pq;
-      const auto upd = dots_([&](std::size_t i, std::array<double, 3>& acc) {
-        for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
-          if (!free(k)) continue;
-          x[k] += alpha * p[k];
-          residual_[k] -= alpha * q[k];
-          acc[0] += residual_[k] * residual_[k] * inverse_mass[k];
-          acc[1] += residual_[k] * residual_[k];
-        }
-      });
-      const double linear_residual = std::sqrt(upd[1]);
-      if (progress && settings.progress_every > 0 &&
-          stats.iterations % settings.progress_every == 0)
-        progress(stats.iterations, linear_residual / reference);
-      if (linear_residual <= target || stats.iterations >= settings.max_iterations) break;
-      if (settings.stop && settings.stop->load(std::memory_order_relaxed) != 0) {
-        stats.interrupted = true;
-        return true;
-      }
-      const double beta = upd[0] / rz;
-      rz = upd[0];
-#pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
-      for (std::ptrdiff_t k = 0; k < m; ++k)
-        if (free(static_cast<std::size_t>(k))) p[k] = residual_[k] * inverse_mass[k] + beta * p[k];
-    }
-#pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
-    for (std::ptrdiff_t k = 0; k < m; ++k) u[k] += x[k];
-  }
 }
 
 RelaxationStats DynamicRelaxation::relax_adr(std::vector<double>& u, double load_factor,

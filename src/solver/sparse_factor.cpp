@@ -62,10 +62,6 @@ struct SparseCholesky::Impl {
 SparseCholesky::SparseCholesky() : impl_(std::make_unique<Impl>()) {}
 SparseCholesky::~SparseCholesky() = default;
 
-bool SparseCholesky::analyzed() const {
-  return impl_->L != nullptr;
-}
-
 FactorEstimate SparseCholesky::analyze(const BlockSparseMatrix& K) {
   auto& im = *impl_;
   auto& c = im.common;
@@ -169,9 +165,6 @@ bool sparse_factor_available() {
 struct SparseCholesky::Impl {};
 SparseCholesky::SparseCholesky() = default;
 SparseCholesky::~SparseCholesky() = default;
-bool SparseCholesky::analyzed() const {
-  return false;
-}
 FactorEstimate SparseCholesky::analyze(const BlockSparseMatrix&) {
   throw RunError(
       "this build has no sparse direct solver (configure with -DLPM_WITH_CHOLMOD=ON and install "

@@ -115,7 +115,6 @@ void assemble_stiffness(const forces::LatticeView& v, const double* u, const dou
       return &K.value[9 * static_cast<std::size_t>(K.find(i, col))];
     };
     double* Kii = block(static_cast<std::int32_t>(i));
-    const double* Ti = &c.T[static_cast<std::size_t>(v.ply[i]) * kNumDirections];
     for (std::uint32_t b = v.row_begin[i]; b < v.row_begin[i + 1]; ++b) {
       if (v.state[b] != kIntact) continue;
       const int d = v.direction[b];
@@ -145,27 +144,24 @@ void assemble_stiffness(const forces::LatticeView& v, const double* u, const dou
           }
       }
       if (!nonlocal) continue;
-      // i's own shell energy: bond b with every bond m of the shell (⅛ w_b w_m (T_b + T_m)).
-      for (std::uint32_t m = v.row_begin[i]; m < v.row_begin[i + 1]; ++m) {
-        const int dm = v.direction[m];
-        if (v.state[m] != kIntact || kDirections[dm].shell != s) continue;
-        double em[3];
-        unit_vector(v, i, m, u, em);
-        const double coef = 0.125 * wb * forces::self_weight(v, m) * (Ti[d] + Ti[dm]);
-        add_outer(Kii, coef, eb, em);
-        add_outer(block(v.neighbour[m]), -coef, eb, em);
-      }
-      // j's shell energy: the mate end (direction −e_b at j) with every bond m' of j's shell.
-      const double* Tj = &c.T[static_cast<std::size_t>(v.ply[jj]) * kNumDirections];
-      for (std::uint32_t m = v.row_begin[jj]; m < v.row_begin[jj + 1]; ++m) {
-        const int dm = v.direction[m];
-        if (v.state[m] != kIntact || kDirections[dm].shell != s) continue;
-        double em[3];
-        unit_vector(v, jj, m, u, em);
-        const double coef = 0.125 * wbj * forces::self_weight(v, m) * (Tj[d] + Tj[dm]);
-        add_outer(Kij, coef, eb, em);
-        add_outer(block(v.neighbour[m]), -coef, eb, em);
-      }
+      // Nonlocal couplings of bond b through the shell energy of one of its ends (`owner`, i or
+      // j, where b's end has weight w_end): ⅛ w_end w_m (T_b + T_m) e_b e_mᵀ for every bond m of
+      // that shell, on the block of b's other end in this row (`near`: (i,i) for owner i, (i,j)
+      // for owner j, since g_b at i is −e_b) and, negated, on the block of m's far end.
+      auto shell_couplings = [&](std::size_t owner, double w_end, double* near) {
+        const double* T = &c.T[static_cast<std::size_t>(v.ply[owner]) * kNumDirections];
+        for (std::uint32_t m = v.row_begin[owner]; m < v.row_begin[owner + 1]; ++m) {
+          const int dm = v.direction[m];
+          if (v.state[m] != kIntact || kDirections[dm].shell != s) continue;
+          double em[3];
+          unit_vector(v, owner, m, u, em);
+          const double coef = 0.125 * w_end * forces::self_weight(v, m) * (T[d] + T[dm]);
+          add_outer(near, coef, eb, em);
+          add_outer(block(v.neighbour[m]), -coef, eb, em);
+        }
+      };
+      shell_couplings(i, wb, Kii);
+      shell_couplings(jj, wbj, Kij);
     }
     if (!constrained) continue;
     // Identity rows and columns for constrained DOFs.

@@ -363,7 +363,7 @@ TEST_CASE(
     "restart: newton-factor (a sparse factor kept across rows), SIGTERM mid-run, --restart ends "
     "bitwise identical") {
   // The factor in use at the start of a step is that of the step's bond states, whether it was
-  // kept from earlier steps or computed after the restart (solver/newton_factor.cpp).
+  // kept from earlier steps or computed after the restart (solver/newton.cpp).
   sigterm_and_resume(2, R"( "solver": {"method": "newton-factor"},)");
 }
 

@@ -20,16 +20,6 @@ const std::string kGeneric =
     R"({"G": { "E1": 140000, "E2": 11000, "E3": 9000, "G12": 5500, "G13": 4800,
   "G23": 3600, "nu12": 0.28, "nu13": 0.31, "nu23": 0.42 }})";
 
-std::string corrected(std::string scene, bool on = true) {
-  const std::string key = R"("lattice": {"radius": 0.5})";
-  const auto at = scene.find(key);
-  REQUIRE(at != std::string::npos);
-  scene.replace(at, key.size(),
-                std::string(R"("lattice": {"radius": 0.5, "surface_correction": )") +
-                    (on ? "true" : "false") + "}");
-  return scene;
-}
-
 double energy_at(const app::Model& m, const std::vector<double>& u) {
   std::vector<double> sums(forces::kShellSumStride * m.particles.size());
   forces::compute_shell_sums(m.view(), u.data(), sums.data());
@@ -50,14 +40,7 @@ std::vector<double> homogeneous(const app::Model& m, const double E[3][3]) {
 TEST_CASE(
     "surface correction: forces are minus the gradient of the energy, the tangent their "
     "derivative (cross-ply with a hole, broken bonds)") {
-  std::string scene = test::block_scene(
-      9, 8,
-      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
-      test::kMonitor);
-  scene.replace(
-      scene.find(R"("width": 8)"), 10,
-      R"("width": 8, "cutouts": [{"type": "hole", "center": [4.5, 4.0], "radius": 2.1}])");
-  auto m = test::model_from(corrected(scene));
+  auto m = test::model_from(test::with_surface_correction(test::holed_cross_ply_scene()));
   REQUIRE(!m.bonds.weight.empty());
   std::size_t doubled = 0;
   for (auto w : m.bonds.weight) doubled += (w & 1);
@@ -122,8 +105,8 @@ TEST_CASE(
         R"([{"material": "G", "angle": 0, "thickness": 3}, {"material": "G", "angle": 90, "thickness": 3}])";
     double worst_face[2] = {0, 0}, worst_edge = 0, total_error[2] = {0, 0};
     for (const bool on : {true, false}) {
-      const auto m =
-          test::model_from(corrected(test::block_scene(6, 5, plies, test::kMonitor, mats), on));
+      const auto m = test::model_from(
+          test::with_surface_correction(test::block_scene(6, 5, plies, test::kMonitor, mats), on));
       const auto u = homogeneous(m, E);
       const std::size_t n = m.particles.size();
       std::vector<double> sums(forces::kShellSumStride * n), energy(n);
@@ -178,8 +161,8 @@ TEST_CASE(
         R"([{"material": "G", "angle": )" + std::to_string(angle) + R"(, "thickness": 5}])";
     double worst_free[2] = {0, 0};
     for (const bool on : {true, false}) {
-      const auto m =
-          test::model_from(corrected(test::block_scene(8, 6, plies, grips, kGeneric), on));
+      const auto m = test::model_from(
+          test::with_surface_correction(test::block_scene(8, 6, plies, grips, kGeneric), on));
       const auto C = material::rotate_about_z(
           material::stiffness_matrix(m.scene.materials[0].constants), angle);
       const double sigma = 0.01;  // small: geometric nonlinearity O(ε) stays below the check

@@ -307,3 +307,37 @@ TEST_CASE("newton-factor: a factor that would not fit is refused before it is co
   const auto s3 = relax2.relax(v, 1.0, settings);
   CHECK(s3.factorizations == 0);
 }
+
+TEST_CASE("early exit: asked once below its tolerance, stops only when it says so") {
+  for (auto method : {solver::Method::adr, solver::Method::newton_factor}) {
+    CAPTURE(static_cast<int>(method));
+    PatchProblem p(kIM7);
+    solver::DynamicRelaxation relax(p.model.view(), p.model.boundary);
+    const std::size_t dofs = 3 * p.model.particles.size();
+    solver::RelaxationSettings settings;
+    settings.method = method;
+    settings.tolerance = 1e-10;
+    settings.early_exit_tolerance = 1e-3;
+    int asked = 0;
+    for (const bool stop : {true, false}) {
+      CAPTURE(stop);
+      asked = 0;
+      settings.early_exit = [&](const std::vector<double>& force) {
+        ++asked;
+        CHECK(force.size() == dofs);
+        return stop;
+      };
+      std::vector<double> u(dofs, 0.0);
+      const auto stats = relax.relax(u, 1.0, settings);
+      CHECK(asked == 1);
+      CHECK(stats.converged);
+      CHECK(stats.early_exit == stop);
+      if (stop) {
+        CHECK(stats.residual <= 1e-3 * stats.reference);
+        CHECK(stats.residual > settings.tolerance * stats.reference);
+      } else {
+        CHECK(stats.residual <= settings.tolerance * stats.reference);
+      }
+    }
+  }
+}

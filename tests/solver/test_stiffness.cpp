@@ -7,6 +7,7 @@
 
 #include "../support/scenes.hpp"
 #include "lpm/forces/forces.hpp"
+#include "lpm/solver/sparse_factor.hpp"
 #include "lpm/solver/stiffness.hpp"
 
 using namespace lpm;
@@ -14,18 +15,8 @@ using namespace lpm;
 namespace {
 
 app::Model holed_cross_ply(bool surface_correction) {
-  std::string scene = test::block_scene(
-      9, 8,
-      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
-      test::kMonitor);
-  scene.replace(
-      scene.find(R"("width": 8)"), 10,
-      R"("width": 8, "cutouts": [{"type": "hole", "center": [4.5, 4.0], "radius": 2.1}])");
-  if (surface_correction) {
-    const std::string key = R"("radius": 0.5})";
-    scene.replace(scene.find(key), key.size(), R"("radius": 0.5, "surface_correction": true})");
-  }
-  auto m = test::model_from(scene);
+  auto m = test::model_from(
+      test::with_surface_correction(test::holed_cross_ply_scene(), surface_correction));
   for (std::uint32_t b = 5; b < m.bonds.num_bond_ends(); b += 29) {
     m.bonds.state[b] = bonds::kBroken;
     m.bonds.state[m.bonds.mate(b)] = bonds::kBroken;
@@ -129,7 +120,8 @@ TEST_CASE("assembled stiffness: the tangent is the derivative of the forces (fin
   CHECK(worst < 1e-6 * max_abs(Ap));
 }
 
-TEST_CASE("assembled stiffness: the local stencil is one hop and positive definite") {
+TEST_CASE(
+    "assembled stiffness: the local stencil is one hop, positive definite once held, and factors") {
   const auto m = holed_cross_ply(false);
   const std::size_t n = m.particles.size();
   const auto view = m.view();
@@ -139,15 +131,22 @@ TEST_CASE("assembled stiffness: the local stencil is one hop and positive defini
   for (std::size_t i = 0; i < n; ++i)
     CHECK(local.row_begin[i + 1] - local.row_begin[i] ==
           1 + m.bonds.row_begin[i + 1] - m.bonds.row_begin[i]);
-  solver::assemble_stiffness(view, nullptr, nullptr, nullptr, local);
-  // xᵀ K x > 0 for random x that are not rigid motions (a free block has 6 zero modes: the
-  // energy of a random field is dominated by deformation).
-  for (unsigned seed = 40; seed < 45; ++seed) {
-    const auto x = test::random_field(3 * n, 1.0, seed);
-    std::vector<double> Kx(3 * n);
-    local.multiply(x.data(), Kx.data());
-    double xKx = 0;
-    for (std::size_t k = 0; k < 3 * n; ++k) xKx += x[k] * Kx[k];
-    CHECK(xKx > 0);
-  }
+  // Positive definite once rigid motions are removed (the x- face held): its Cholesky factor
+  // exists, with broken bonds and a hole, and solving with it inverts K.
+  std::vector<std::uint8_t> constrained(3 * n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (m.particles.position[3 * i] < 1.0)
+      for (int a = 0; a < 3; ++a) constrained[3 * i + a] = 1;
+  solver::assemble_stiffness(view, nullptr, nullptr, constrained.data(), local);
+  if (!solver::sparse_factor_available()) return;
+  solver::SparseCholesky factor;
+  factor.analyze(local);
+  REQUIRE(factor.factorize(local));
+  const auto b = test::random_field(3 * n, 1.0, 41);
+  std::vector<double> x(3 * n), Kx(3 * n);
+  factor.solve(b.data(), x.data());
+  local.multiply(x.data(), Kx.data());
+  double worst = 0;
+  for (std::size_t k = 0; k < 3 * n; ++k) worst = std::max(worst, std::abs(Kx[k] - b[k]));
+  CHECK(worst < 1e-8 * max_abs(b));
 }

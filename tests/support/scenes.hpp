@@ -1,6 +1,7 @@
 #pragma once
 // Small scenes for tests, built from JSON text so the tests exercise the real parser.
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "lpm/app/model.hpp"
@@ -31,6 +32,31 @@ inline app::Model model_from(const std::string& json) {
 /// A monitor-only boundary (nothing prescribed) for tests that only evaluate forces.
 inline const char* kMonitor =
     R"([{"name": "all", "region": {"box": [[-1e9,-1e9,-1e9],[1e9,1e9,1e9]]}}])";
+
+/// The same scene with lattice.surface_correction set (the scene must say {"radius": 0.5}).
+inline std::string with_surface_correction(std::string scene, bool on = true) {
+  const std::string key = R"("lattice": {"radius": 0.5})";
+  const auto at = scene.find(key);
+  if (at == std::string::npos) throw std::logic_error("with_surface_correction: no lattice key");
+  scene.replace(at, key.size(),
+                std::string(R"("lattice": {"radius": 0.5, "surface_correction": )") +
+                    (on ? "true" : "false") + "}");
+  return scene;
+}
+
+/// A 9 × 8 × 4 [0/90] IM7 block (2 layers per ply) with a central hole of radius 2.1, monitor
+/// boundary only: the forces, tangent and stiffness tests' awkward geometry.
+inline std::string holed_cross_ply_scene() {
+  std::string scene = block_scene(
+      9, 8,
+      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
+      kMonitor);
+  const std::string key = R"("width": 8)";
+  scene.replace(
+      scene.find(key), key.size(),
+      R"("width": 8, "cutouts": [{"type": "hole", "center": [4.5, 4.0], "radius": 2.1}])");
+  return scene;
+}
 
 inline std::vector<double> random_field(std::size_t n, double amplitude, unsigned seed) {
   std::mt19937_64 rng(seed);

@@ -79,6 +79,8 @@ class Simulation {
   /// After a break: stop relaxing once the load has clearly fallen below the stop fraction of the
   /// peak (solver::RelaxationSettings::early_exit), or nothing when the scene has no such stop.
   std::function<bool(const std::vector<double>&)> post_peak_exit(std::size_t history_mark) const;
+  /// Largest |load| of the loaded group: before this step, or in its rows from `history_mark` on.
+  double peak_since(std::size_t history_mark) const;
   Outcome advance(double lambda_target, const solver::RelaxationSettings& settings, bool allow_cut);
   io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
                          double residual, std::int64_t broken_now);

@@ -22,7 +22,7 @@ namespace lpm::solver {
 /// by Jacobi-preconditioned conjugate gradients with the exact matrix-free tangent; falls back to
 /// ADR if the tangent is not positive definite (e.g. after bonds break under compression).
 /// newton_factor: the same Newton iteration with CG preconditioned by a sparse Cholesky factor of
-/// the assembled stiffness at the current bond states (solver/newton_factor.cpp), kept across rows
+/// the assembled stiffness at the current bond states (solver/newton.cpp), kept across rows
 /// and increments and refreshed when bonds have broken and CG needs many iterations.
 enum class Method { adr, newton_pcg, newton_factor };
 
@@ -50,8 +50,8 @@ struct RelaxationSettings {
   /// towards zero and a purely relative test would demand ever more digits of nothing.
   double reference_floor = 0;
   /// Newton-PCG: at most this many Newton steps; a step that does not halve the residual twice in a
-  /// row also counts as a stall. On a stall ADR finishes from Newton's last state with the rest of
-  /// the iteration budget (so "not converged" always means max_iterations were used).
+  /// row also counts as a stall. On a stall ADR finishes from Newton's starting state with the rest
+  /// of the iteration budget (so "not converged" always means max_iterations were used).
   int max_newton_steps = 50;
   FactorSettings factor;
   /// Shortcut for states that need not be converged to `tolerance`: the first time the relative
@@ -72,12 +72,11 @@ struct RelaxationStats {
   std::int64_t newton_steps = 0;
   bool fell_back_to_adr = false;
   /// Newton-PCG only: Newton stopped making progress (the residual did not halve in a step, or
-  /// the step cap was reached) and ADR finished from its last state.
+  /// the step cap was reached) and ADR finished from the state Newton started from.
   bool newton_stalled = false;
-  /// newton_factor: numeric factorisations done during this relaxation, CG iterations, and
-  /// whether the factor could not be used (too big, not positive definite) so Jacobi-PCG ran.
+  /// newton_factor: numeric factorisations done during this relaxation, and whether the factor
+  /// could not be used (too big, not positive definite, no CHOLMOD), so that ADR ran.
   std::int64_t factorizations = 0;
-  std::int64_t cg_iterations = 0;
   bool factor_unavailable = false;
   bool early_exit = false;  // stopped by settings.early_exit (residual above the tolerance)
 };
@@ -130,14 +129,11 @@ class DynamicRelaxation {
   RelaxationStats relax_adr(std::vector<double>& u, double load_factor,
                             const RelaxationSettings& settings, const ProgressCallback& progress,
                             std::int64_t iterations_so_far);
-  /// Returns false if it had to give up (negative curvature); `stats` then holds the work done.
-  bool relax_newton_pcg(std::vector<double>& u, double load_factor,
-                        const RelaxationSettings& settings, const ProgressCallback& progress,
-                        RelaxationStats& stats);
-  /// newton_factor (solver/newton_factor.cpp). Returns false like relax_newton_pcg.
-  bool relax_newton_factor(std::vector<double>& u, double load_factor,
-                           const RelaxationSettings& settings, const ProgressCallback& progress,
-                           RelaxationStats& stats);
+  /// newton_pcg and newton_factor (solver/newton.cpp): false if Newton gave up (a stall, no
+  /// usable factor, negative curvature at once); `stats` then holds the work done and `u` is back
+  /// at its starting state for ADR.
+  bool relax_newton(std::vector<double>& u, double load_factor, const RelaxationSettings& settings,
+                    const ProgressCallback& progress, RelaxationStats& stats);
   /// Assemble and factor the stiffness at the current bond states. False if it cannot be used.
   bool build_factor(const std::vector<double>& u, const RelaxationSettings& settings,
                     RelaxationStats& stats);
@@ -158,6 +154,7 @@ class DynamicRelaxation {
   std::vector<std::array<double, 5>> block_sums_;  // per-block partial sums of ADR's fused pass
   core::FixedOrderSum<3> dots_;
   std::int64_t force_evaluations_ = 0;
+  double max_spring_constant_ = 0;  // max |k| over plies and directions
   double force_scale_ = 0;
   double reference_floor_ = 0;
   std::vector<std::uint8_t> frozen_;  // absolute residual floor (a force from a strain of ~1e-14)

@@ -40,7 +40,6 @@ class SparseCholesky {
   /// x = K⁻¹ b with the last factor (3 per particle). No allocation after the first call.
   void solve(const double* b, double* x);
 
-  bool analyzed() const;
   bool factorized() const { return factorized_; }
   const FactorEstimate& estimate() const { return estimate_; }
   /// Seconds of the last factorize() and the number of factorisations so far.

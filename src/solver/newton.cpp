@@ -1,5 +1,6 @@
-// newton_factor: Newton's method on the exact matrix-free tangent, each linear system solved by
-// conjugate gradients preconditioned with a sparse Cholesky factor of the assembled stiffness
+// The Newton methods: Newton's method on the exact matrix-free tangent, each linear system solved
+// by conjugate gradients, preconditioned with the Gerschgorin diagonal (newton_pcg) or with a
+// sparse Cholesky factor of the assembled stiffness (newton_factor)
 // (docs/solvers.md). The factored matrix is the material stiffness at the reference geometry while
 // the lattice is intact, and the tangent of the state at the last refresh (geometric term of
 // tensile bonds only) once bonds have broken, with a small diagonal shift and identity rows for
@@ -68,7 +69,6 @@ bool DynamicRelaxation::build_factor(const std::vector<double>& u,
     }
     note(msg.str());
     constrained_.assign(3 * n_, 0);
-    cg_preconditioned_.assign(3 * n_, 0.0);
   }
   const auto& kind = boundary_.dof_kind;
   for (std::size_t k = 0; k < 3 * n_; ++k)
@@ -92,9 +92,7 @@ bool DynamicRelaxation::build_factor(const std::vector<double>& u,
   // A small shift keeps the factor defined when broken bonds leave mechanisms that the fragment
   // search does not freeze (e.g. fibre chains of a cracked 90° ply held by normal bonds only:
   // sliding is resisted only at second order). It depends on the constants only (reproducible).
-  double k_max = 0;
-  for (double k : view_.constants->k) k_max = std::max(k_max, std::abs(k));
-  const double shift = settings.factor.shift * k_max;
+  const double shift = settings.factor.shift * max_spring_constant_;
   for (std::size_t i = 0; i < n_; ++i) {
     double* block = &factor_matrix_.value[9 * static_cast<std::size_t>(factor_matrix_.find(
                                                   i, static_cast<std::int32_t>(i)))];
@@ -122,11 +120,13 @@ bool DynamicRelaxation::build_factor(const std::vector<double>& u,
   return ok;
 }
 
-bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_factor,
-                                            const RelaxationSettings& settings,
-                                            const ProgressCallback& progress,
-                                            RelaxationStats& stats) {
-  if ((factor_stale_ || !factor_ || !factor_->factorized()) && !build_factor(u, settings, stats)) {
+bool DynamicRelaxation::relax_newton(std::vector<double>& u, double load_factor,
+                                     const RelaxationSettings& settings,
+                                     const ProgressCallback& progress, RelaxationStats& stats) {
+  const bool use_factor = settings.method == Method::newton_factor;
+  const bool trace = std::getenv("LPM_DEBUG_NEWTON") != nullptr;  // docs/solvers.md, diagnostics
+  if (use_factor && (factor_stale_ || !factor_ || !factor_->factorized()) &&
+      !build_factor(u, settings, stats)) {
     stats.factor_unavailable = true;
     return false;
   }
@@ -138,11 +138,18 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
   auto& z = cg_preconditioned_;
   const auto& inverse_mass = inverse_mass_;
   auto free = [&](std::size_t k) { return kind[k] == loading::kFree && inverse_mass[k] > 0; };
-  // z = P⁻¹ r on free DOFs (r is zero elsewhere, so the identity rows keep z zero there too).
+  // z = P⁻¹ r on free DOFs: the factor's solve (r is zero elsewhere, and so is z), or the
+  // Gerschgorin masses as a Jacobi-like diagonal (newton_pcg). The only difference of the methods.
   auto precondition = [&] {
-    factor_->solve(residual_.data(), z.data());
+    if (use_factor) {
+      factor_->solve(residual_.data(), z.data());
+      for (std::ptrdiff_t k = 0; k < m; ++k)
+        if (!free(static_cast<std::size_t>(k))) z[k] = 0.0;
+      return;
+    }
+#pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < m; ++k)
-      if (!free(static_cast<std::size_t>(k))) z[k] = 0.0;
+      z[k] = free(static_cast<std::size_t>(k)) ? residual_[k] * inverse_mass[k] : 0.0;
   };
   // A Newton iteration that gives up hands over to ADR from where it started: its steps along
   // the near-null directions of mechanisms can leave displacements ADR would take long to undo.
@@ -172,7 +179,7 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
     stats.residual = residual;
     stats.reference = reference;
     stats.newton_steps = newton;
-    if (std::getenv("LPM_DEBUG_NEWTON"))
+    if (trace)
       std::fprintf(stderr, "[newton %d] residual %.3e ref %.3e its %lld\n", newton, residual,
                    reference, static_cast<long long>(stats.iterations));
     if (!std::isfinite(residual) || !std::isfinite(reference))
@@ -194,13 +201,13 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       stats.newton_stalled = true;
       return give_up();
     }
-    if (factor_stale_ && !build_factor(u, settings, stats)) {
+    if (use_factor && factor_stale_ && !build_factor(u, settings, stats)) {
       stats.factor_unavailable = true;
       return give_up();
     }
-    // Inexact Newton: solve to 1e-3 of the current residual (the factor makes that cheap), never
-    // below half the final tolerance.
-    const double target = std::max(0.5 * settings.tolerance * reference, 1e-10 * residual);
+    // Each linear solve goes to half the final tolerance (measured: looser forcing terms cost more
+    // Newton steps than the CG iterations they save, docs/solvers.md).
+    const double target = 0.5 * settings.tolerance * reference;
     precondition();
     const auto init = dots_([&](std::size_t i, std::array<double, 3>& acc) {
       for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) {
@@ -215,17 +222,18 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
       forces::apply_tangent(view_, u.data(), shell_sums_.data(), p.data(), direction_sums_.data(),
                             q.data());
       ++stats.iterations;
-      ++stats.cg_iterations;
       ++cg;
       const double pq = dots_([&](std::size_t i, std::array<double, 3>& acc) {
         for (std::size_t k = 3 * i; k < 3 * i + 3; ++k)
           if (free(k)) acc[0] += p[k] * q[k];
       })[0];
-      // Not positive definite along p (compressed bonds of mechanisms left by cracks, whose
+      // Negative curvature along p (compressed bonds of mechanisms left by cracks, whose
       // geometric stiffness is negative): keep the part of the step found so far (truncated CG,
-      // a descent direction) and let Newton go on; with nothing found yet, ADR finishes.
+      // a descent direction) and let Newton go on. A curvature at round-off level (a singular
+      // direction, or CG at the floor of a vanishing residual), or one at the first CG step:
+      // Newton gives up and ADR, which needs no definiteness, finishes.
       if (!(pq > 1e-14 * rz)) {
-        if (cg == 1) return give_up();
+        if (cg == 1 || !(pq < -1e-14 * rz)) return give_up();
         break;
       }
       const double alpha = rz / pq;
@@ -257,7 +265,8 @@ bool DynamicRelaxation::relax_newton_factor(std::vector<double>& u, double load_
     }
     // Many CG iterations with a factor of an earlier state (bonds broken since, or a damaged
     // lattice that has moved): refactor before the next step.
-    if (cg > settings.factor.refresh_iterations && (bonds_changed_since_factor_ || damaged_))
+    if (use_factor && cg > settings.factor.refresh_iterations &&
+        (bonds_changed_since_factor_ || damaged_))
       factor_stale_ = true;
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < m; ++k) u[k] += x[k];
