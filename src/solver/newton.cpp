@@ -205,8 +205,9 @@ bool DynamicRelaxation::relax_newton(std::vector<double>& u, double load_factor,
       stats.factor_unavailable = true;
       return give_up();
     }
-    // Each linear solve goes to half the final tolerance (measured: looser forcing terms cost more
-    // Newton steps than the CG iterations they save, docs/solvers.md).
+    // Each linear solve goes to half the final tolerance, as newton-pcg always did. (An inexact
+    // Newton forcing term of 1e-3 × the residual was measured on bench/scenes/slender_coupon.json
+    // at 24 instead of 31 iterations: a possible gain, not adopted yet.)
     const double target = 0.5 * settings.tolerance * reference;
     precondition();
     const auto init = dots_([&](std::size_t i, std::array<double, 3>& acc) {
