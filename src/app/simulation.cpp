@@ -310,6 +310,18 @@ void Simulation::fail_unconverged(double lambda, const solver::RelaxationStats& 
   throw RunError(msg.str());
 }
 
+bool Simulation::broke_in_last_step() const {
+  const auto& rows = state_.history;
+  if (rows.empty()) return false;
+  std::int64_t before = 0;
+  for (auto row = rows.rbegin(); row != rows.rend(); ++row)
+    if (row->load_factor != state_.lambda) {
+      before = row->broken_bonds;
+      break;
+    }
+  return rows.back().broken_bonds > before;
+}
+
 double Simulation::peak_since(std::size_t history_mark) const {
   double peak = peak_abs_load_;
   for (std::size_t r = history_mark; r < state_.history.size(); ++r)
@@ -385,9 +397,14 @@ Simulation::Outcome Simulation::advance(double lambda_target,
   if (failure) find_frozen();
 
   // Warm start: extrapolate the last two converged states (the unloaded state counts) linearly in
-  // the load factor; exact for a linear response.
+  // the load factor; exact for a linear response. Not for the Newton methods after a step in which
+  // bonds broke: the difference of the states then holds the opening of new cracks, and
+  // extrapolating it puts loose ligaments far from equilibrium (a residual above the reaction,
+  // 10^4 iterations to undo); from the last equilibrium Newton's first step is the linear
+  // predictor itself (docs/solvers.md, "Late rows").
   const double lambda = state_.lambda;
-  if (lambda > 0) {
+  const bool newton = settings.method != solver::Method::adr;
+  if (lambda > 0 && !(newton && broke_in_last_step())) {
     const double ratio = (lambda_target - lambda) / (lambda - state_.lambda_before);
     auto& before = state_.displacement_before;
 #pragma omp parallel for schedule(static) if (dofs > 3 * core::kParallelMinParticles)

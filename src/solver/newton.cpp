@@ -149,7 +149,8 @@ bool DynamicRelaxation::relax_newton(std::vector<double>& u, double load_factor,
     if (stats.iterations >= settings.max_iterations) return true;  // reported as not converged
     slow_steps = residual > 0.5 * previous_residual ? slow_steps + 1 : 0;
     previous_residual = residual;
-    if (newton - steps_at_switch >= settings.max_newton_steps || slow_steps >= 2) {
+    if (newton - steps_at_switch >= settings.max_newton_steps ||
+        slow_steps >= settings.max_slow_newton_steps) {
       if (switch_to_modified(newton)) continue;
       stats.newton_stalled = true;
       return give_up();

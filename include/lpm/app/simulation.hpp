@@ -113,6 +113,9 @@ class Simulation {
   std::function<bool(const std::vector<double>&)> post_peak_exit(std::size_t history_mark) const;
   /// Largest |load| of the loaded group: before this step, or in its rows from `history_mark` on.
   double peak_since(std::size_t history_mark) const;
+  /// Bonds broke in the load step that ended at state_.lambda (its rows follow the previous
+  /// step's).
+  bool broke_in_last_step() const;
   Outcome advance(double lambda_target, const solver::RelaxationSettings& settings, bool allow_cut);
   io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
                          double residual, std::int64_t broken_now);

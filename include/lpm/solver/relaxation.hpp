@@ -49,10 +49,17 @@ struct RelaxationSettings {
   /// Lower bound of the force scale the residual is compared with: after the peak, reactions fall
   /// towards zero and a purely relative test would demand ever more digits of nothing.
   double reference_floor = 0;
-  /// Newton-PCG: at most this many Newton steps; a step that does not halve the residual twice in a
-  /// row also counts as a stall. On a stall ADR finishes from Newton's starting state with the rest
-  /// of the iteration budget (so "not converged" always means max_iterations were used).
+  /// Newton-PCG: at most this many Newton steps; `max_slow_newton_steps` steps in a row that do not
+  /// halve the residual also count as a stall. On a stall ADR finishes from Newton's starting
+  /// state with the rest of the iteration budget (so "not converged" always means max_iterations
+  /// were used).
   int max_newton_steps = 50;
+  /// Near-mechanisms of a cracked and delaminated lattice (loose ligaments whose energy is
+  /// quartic, not quadratic, in their motion) make Newton converge linearly, sometimes zig-zag,
+  /// for several steps before it takes off. Each such step costs tens of CG iterations, while the
+  /// ADR that a stall hands over to needs 10^3-10^4 sweeps there; a limit of 2 gave up on rows that
+  /// 8 converges (docs/solvers.md, "Late rows").
+  int max_slow_newton_steps = 8;
   FactorSettings factor;
   /// Shortcut for states that need not be converged to `tolerance`: the first time the relative
   /// residual is below `early_exit_tolerance`, `early_exit` is asked (with the internal forces of
