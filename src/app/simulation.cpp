@@ -404,8 +404,11 @@ Simulation::Outcome Simulation::advance(double lambda_target,
   // predictor itself (docs/solvers.md, "Late rows").
   const double lambda = state_.lambda;
   const bool newton = settings.method != solver::Method::adr;
-  if (lambda > 0 && !(newton && broke_in_last_step())) {
-    const double ratio = (lambda_target - lambda) / (lambda - state_.lambda_before);
+  if (lambda > 0) {
+    // The step to extrapolate from is always the last one (`before` moves on either way).
+    const double ratio = newton && broke_in_last_step()
+                             ? 0.0
+                             : (lambda_target - lambda) / (lambda - state_.lambda_before);
     auto& before = state_.displacement_before;
 #pragma omp parallel for schedule(static) if (dofs > 3 * core::kParallelMinParticles)
     for (std::ptrdiff_t k = 0; k < dofs; ++k) {
