@@ -2,17 +2,16 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <type_traits>
 
 #include "lpm/core/error.hpp"
 #include "lpm/core/memory.hpp"
 #include "lpm/core/reduce.hpp"
-#include "lpm/io/atomic_file.hpp"
 
 namespace lpm::app {
 
@@ -160,7 +159,7 @@ double Simulation::loaded_force(const io::HistoryRow& row) const {
 }
 
 io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations,
-                                   double residual, std::int64_t broken_now) {
+                                   double residual, std::int64_t broken_now) const {
   io::HistoryRow row;
   row.increment = increment;
   row.load_factor = load_factor;
@@ -212,9 +211,14 @@ io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64
   row.bonds_broken_in_row = broken_now;
   row.iterations = iterations;
   row.residual = residual;
+  return row;
+}
+
+void Simulation::record_row(io::HistoryRow row) {
   // External work: trapezoid between this and the previous converged state, over every
   // prescribed component (total reaction or applied force × mean displacement: every member of a
-  // displacement group moves alike; for force groups the force is spread evenly).
+  // displacement group moves alike; for force groups the force is spread evenly), added term by
+  // term to the running total.
   {
     // The unloaded state (zero displacement and force) precedes the first row.
     io::HistoryRow unloaded;
@@ -233,47 +237,7 @@ io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64
   row.released_energy = state_.released_energy;
   row.relaxation_loss = row.external_work - row.strain_energy - row.released_energy;
   row.wall_seconds = elapsed();
-  return row;
-}
-
-void Simulation::write_history() const {
-  std::string text = io::history_header(group_names_);
-  for (const auto& row : state_.history) text += io::history_line(row);
-  io::write_file_atomically(options_.output_directory / "history.csv", text);
-}
-
-void Simulation::write_summary(const RunSummary& s) const {
-  nlohmann::ordered_json j;
-  j["title"] = model_.scene.title;
-  j["config"] = model_.scene.source.string();
-  j["version"] = LPM_VERSION;
-  j["units"] = io::units_name(model_.scene.units);
-  j["particles"] = model_.particles.size();
-  j["bonds"] = model_.bonds.num_bond_ends() / 2;
-  j["threads"] = options_.threads;
-  j["increments"] = model_.scene.increments;
-  j["rows"] = s.rows;
-  j["wall_seconds"] = s.wall_seconds;
-  j["total_iterations"] = s.total_iterations;
-  j["broken_bonds"] = s.broken_bonds;
-  if (loaded_group_ >= 0) {
-    static constexpr const char* axis[] = {"x", "y", "z"};
-    j["loaded_group"] = model_.boundary.groups[loaded_group_].name;
-    j["loaded_component"] = axis[loaded_axis_];
-  }
-  j["peak_load"] = s.peak_load;
-  j["peak_displacement"] = s.peak_displacement;
-  j["initial_stiffness"] = s.initial_stiffness;
-  if (!state_.history.empty()) {
-    const auto& last = state_.history.back();
-    j["external_work"] = last.external_work;
-    j["released_energy"] = last.released_energy;
-    j["final_strain_energy"] = last.strain_energy;
-    for (std::size_t k = 0; k < last.broken_by_group.size(); ++k)  // the history.csv names
-      j[std::string(io::kBrokenByGroupColumns[k])] = last.broken_by_group[k];
-  }
-  j["completed"] = s.stopped_by_signal == 0;
-  io::write_file_atomically(options_.output_directory / "summary.json", j.dump(2) + "\n");
+  state_.history.push_back(std::move(row));
 }
 
 void Simulation::progress_line(double load_factor, std::int64_t iterations, double residual,
@@ -299,15 +263,9 @@ void Simulation::progress_line(double load_factor, std::int64_t iterations, doub
   std::fflush(stderr);
 }
 
-void Simulation::fail_unconverged(double lambda, const solver::RelaxationStats& stats,
-                                  const solver::RelaxationSettings& settings) {
-  std::ostringstream msg;
-  msg << "increment " << state_.increment << " (load factor " << lambda << ") did not converge in "
-      << settings.max_iterations << " iterations (relative residual "
-      << stats.residual / stats.reference << ", tolerance " << settings.tolerance
-      << "); raise solver.max_iterations or use more increments";
-  write_history();
-  throw RunError(msg.str());
+void Simulation::fail_step(const std::string& message) {
+  for (auto* observer : observers_) observer->step_failed(*this);
+  throw RunError(message);
 }
 
 double Simulation::peak_since(std::size_t history_mark) const {
@@ -335,6 +293,140 @@ std::function<bool(const std::vector<double>&)> Simulation::post_peak_exit(
   };
 }
 
+void Simulation::find_frozen() {
+  frozen_ = failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size());
+  critical_masked_ = false;
+  if (std::find(frozen_.begin(), frozen_.end(), std::uint8_t{1}) == frozen_.end()) return;
+  masked_critical_ = critical_;
+  for (std::size_t i = 0; i < frozen_.size(); ++i)
+    if (frozen_[i])
+      for (std::uint32_t b = model_.bonds.row_begin[i]; b < model_.bonds.row_begin[i + 1]; ++b)
+        masked_critical_[b] = 0;
+  critical_masked_ = true;
+}
+
+void Simulation::begin_step() {
+  // Everything a sub-step changes, so it can be undone (cut-back) or abandoned (signal): the
+  // state then is exactly the last accepted one, which is what a checkpoint stores. History rows
+  // are only appended: the mark is enough.
+  history_mark_ = state_.history.size();
+  const bool failure = model_.scene.failure.enabled;
+  if (failure) saved_bond_state_ = model_.bonds.state;
+  copy_run_state(state_, saved_state_, /*arrays=*/true);
+  // Frozen (detached) fragments keep their displacement: no warm-start extrapolation, and their
+  // bonds do not break any more (a frozen-in stretch is no load: a loose piece would spring back).
+  if (failure) find_frozen();
+}
+
+void Simulation::undo_step() {
+  const bool failure = model_.scene.failure.enabled;
+  if (failure) model_.bonds.state = saved_bond_state_;
+  copy_run_state(saved_state_, state_, /*arrays=*/true);
+  state_.history.resize(history_mark_);
+  if (failure)
+    relaxation_.set_frozen(
+        failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
+}
+
+void Simulation::warm_start(double lambda_target) {
+  // Linear in the load factor between the last two converged states (the unloaded state counts):
+  // exact for a linear response.
+  const double lambda = state_.lambda;
+  if (lambda <= 0) return;
+  auto& u = state_.displacement;
+  auto& before = state_.displacement_before;
+  const auto dofs = static_cast<std::ptrdiff_t>(u.size());
+  const double ratio = (lambda_target - lambda) / (lambda - state_.lambda_before);
+#pragma omp parallel for schedule(static) if (dofs > 3 * core::kParallelMinParticles)
+  for (std::ptrdiff_t k = 0; k < dofs; ++k) {
+    const double step = u[k] - before[k];
+    before[k] = u[k];
+    if (frozen_.empty() || !frozen_[k / 3]) u[k] += ratio * step;
+  }
+}
+
+bool Simulation::relax_and_record(double lambda_target, const solver::RelaxationSettings& settings,
+                                  std::int64_t broken_now, RowKind kind) {
+  auto progress = [&](std::int64_t it, double res) {
+    progress_line(lambda_target, it, res, false);
+  };
+  // A divergence (RunError from the solver) names the increment and load factor, as a relaxation
+  // that runs out of iterations does.
+  const auto stats = [&] {
+    try {
+      return relaxation_.relax(state_.displacement, lambda_target, settings, progress);
+    } catch (const RunError& e) {
+      std::ostringstream msg;
+      msg << "increment " << state_.increment << " (load factor " << lambda_target
+          << "): " << e.what();
+      fail_step(msg.str());
+    }
+  }();
+  if (stats.interrupted) return false;
+  if (!stats.converged) {
+    std::ostringstream msg;
+    msg << "increment " << state_.increment << " (load factor " << lambda_target
+        << ") did not converge in " << settings.max_iterations << " iterations (relative residual "
+        << stats.residual / stats.reference << ", tolerance " << settings.tolerance
+        << "); raise solver.max_iterations or use more increments";
+    fail_step(msg.str());
+  }
+  state_.total_iterations += stats.iterations;
+  const double residual = stats.residual / stats.reference;
+  record_row(measure(state_.increment, lambda_target, stats.iterations, residual, broken_now));
+  for (auto* observer : observers_) observer->row_recorded(*this, kind);
+  progress_line(lambda_target, stats.iterations, residual, true);
+  return true;
+}
+
+Simulation::Outcome Simulation::break_cascade(double lambda_target,
+                                              solver::RelaxationSettings& settings,
+                                              bool allow_cut) {
+  if (!model_.scene.failure.enabled) return Outcome::accepted;
+  const auto& failure = model_.scene.failure;
+  const auto view = model_.view();
+  auto& u = state_.displacement;
+  // The step overshot the onset of breaking: bisect so that bonds start to break at (close to)
+  // the load where they reach their critical stretch.
+  if (allow_cut && breaker_.max_ratio(view, u.data(), critical_in_use()) > 1.0 + failure.overshoot)
+    return Outcome::cut_back;
+  int rebalances = 0;
+  while (breaker_.max_ratio(view, u.data(), critical_in_use()) >= 1.0) {
+    // Too many re-equilibrations in one step: retry with a smaller step.
+    if (rebalances >= failure.max_rebalances && allow_cut) return Outcome::cut_back;
+    const double energy_before = state_.history.back().strain_energy;
+    const auto result = breaker_.break_batch(model_.bonds, failure.batch_fraction, failure.cleave);
+    find_frozen();
+    relaxation_.set_frozen(frozen_);
+    // Energy released at fixed displacement by removing the bonds.
+    forces::compute_shell_sums(view, u.data(), shell_scratch_.data());
+    const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
+    state_.released_energy += energy_before - energy_after;
+    settings.early_exit = post_peak_exit(history_mark_);
+    if (!relax_and_record(lambda_target, settings, result.broken, RowKind::failure))
+      return Outcome::interrupted;
+    ++rebalances;
+    // Post-peak stop inside a cascade: the specimen has lost the given fraction of its peak.
+    if (below_stop_fraction(peak_since(history_mark_))) break;
+  }
+  return Outcome::accepted;
+}
+
+void Simulation::accept_step(double lambda_target) {
+  state_.lambda_before = state_.lambda;
+  state_.lambda = lambda_target;
+  peak_abs_load_ = peak_since(history_mark_);
+  if (below_stop_fraction(peak_abs_load_)) state_.finished = true;
+}
+
+bool Simulation::below_stop_fraction(double peak) const {
+  const auto& failure = model_.scene.failure;
+  const double frac = failure.stop_at_load_fraction;
+  if (!failure.enabled || frac <= 0 || peak <= 0 || state_.history.empty()) return false;
+  const auto& last = state_.history.back();
+  return last.broken_bonds > 0 && std::abs(loaded_force(last)) < frac * peak;
+}
+
 Simulation::Outcome Simulation::advance(double lambda_target,
                                         const solver::RelaxationSettings& base_settings,
                                         bool allow_cut) {
@@ -346,210 +438,25 @@ Simulation::Outcome Simulation::advance(double lambda_target,
         static_cast<double>(model_.boundary.groups[loaded_group_].members.size());
     settings.reference_floor = 0.1 * peak_abs_load_ / std::sqrt(members);
   }
-  auto& u = state_.displacement;
-  const auto dofs = static_cast<std::ptrdiff_t>(u.size());
-  const bool failure = model_.scene.failure.enabled;
   // A factor preconditioner starts every step from the bond states at its start (bitwise restarts).
   relaxation_.refresh_preconditioner();
-  const std::size_t history_mark = state_.history.size();
-  // Everything a sub-step changes, so it can be undone (cut-back) or abandoned (signal): the
-  // state then is exactly the last accepted one, which is what a checkpoint stores. History rows
-  // are only appended: the mark is enough.
-  if (failure) saved_bond_state_ = model_.bonds.state;
-  copy_run_state(state_, saved_state_, /*arrays=*/true);
-  auto undo = [&] {
-    if (failure) model_.bonds.state = saved_bond_state_;
-    copy_run_state(saved_state_, state_, /*arrays=*/true);
-    state_.history.resize(history_mark);
-    if (failure)
-      relaxation_.set_frozen(
-          failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
-  };
-
-  // Frozen (detached) fragments keep their displacement: no warm-start extrapolation, and their
-  // bonds do not break any more (a frozen-in stretch is no load: a loose piece would spring back).
-  std::vector<std::uint8_t> frozen;
-  std::vector<double> masked_critical;
-  const std::vector<double>* critical = &critical_;
-  auto find_frozen = [&] {
-    frozen = failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size());
-    critical = &critical_;
-    if (std::find(frozen.begin(), frozen.end(), std::uint8_t{1}) == frozen.end()) return;
-    masked_critical = critical_;
-    for (std::size_t i = 0; i < frozen.size(); ++i)
-      if (frozen[i])
-        for (std::uint32_t b = model_.bonds.row_begin[i]; b < model_.bonds.row_begin[i + 1]; ++b)
-          masked_critical[b] = 0;
-    critical = &masked_critical;
-  };
-  if (failure) find_frozen();
-
-  // Warm start: extrapolate the last two converged states (the unloaded state counts) linearly in
-  // the load factor; exact for a linear response.
-  const double lambda = state_.lambda;
-  if (lambda > 0) {
-    const double ratio = (lambda_target - lambda) / (lambda - state_.lambda_before);
-    auto& before = state_.displacement_before;
-#pragma omp parallel for schedule(static) if (dofs > 3 * core::kParallelMinParticles)
-    for (std::ptrdiff_t k = 0; k < dofs; ++k) {
-      const double step = u[k] - before[k];
-      before[k] = u[k];
-      if (frozen.empty() || !frozen[k / 3]) u[k] += ratio * step;
-    }
-  }
-
-  auto progress = [&](std::int64_t it, double res) {
-    progress_line(lambda_target, it, res, false);
-  };
-  // A divergence (RunError from the solver) names the increment and load factor, as a relaxation
-  // that runs out of iterations does.
-  auto relax = [&] {
-    try {
-      return relaxation_.relax(u, lambda_target, settings, progress);
-    } catch (const RunError& e) {
-      write_history();
-      std::ostringstream msg;
-      msg << "increment " << state_.increment << " (load factor " << lambda_target
-          << "): " << e.what();
-      throw RunError(msg.str());
-    }
-  };
-  auto stats = relax();
-  if (stats.interrupted) {
-    undo();
-    return Outcome::interrupted;
-  }
-  if (!stats.converged) fail_unconverged(lambda_target, stats, settings);
-  state_.total_iterations += stats.iterations;
-  state_.history.push_back(measure(state_.increment, lambda_target, stats.iterations,
-                                   stats.residual / stats.reference, 0));
-  if (on_row) on_row(*this);
-  progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
-
+  begin_step();
+  warm_start(lambda_target);
   // Converge first, then break the most critical bond(s), re-relax at the same load, repeat
   // (docs/theory.md §8).
-  if (failure) {
-    const auto view = model_.view();
-    int rebalances = 0;
-    // The step overshot the onset of breaking: bisect so that bonds start to break at (close to)
-    // the load where they reach their critical stretch.
-    if (allow_cut &&
-        breaker_.max_ratio(view, u.data(), *critical) > 1.0 + model_.scene.failure.overshoot) {
-      undo();
-      return Outcome::cut_back;
-    }
-    while (breaker_.max_ratio(view, u.data(), *critical) >= 1.0) {
-      if (rebalances >= model_.scene.failure.max_rebalances && allow_cut) {
-        // Too many re-equilibrations in one step: undo it and retry with a smaller step.
-        undo();
-        return Outcome::cut_back;
-      }
-      const double energy_before = state_.history.back().strain_energy;
-      const auto result = breaker_.break_batch(model_.bonds, model_.scene.failure.batch_fraction,
-                                               model_.scene.failure.cleave);
-      find_frozen();
-      relaxation_.set_frozen(frozen);
-      // Energy released at fixed displacement by removing the bonds.
-      forces::compute_shell_sums(view, u.data(), shell_scratch_.data());
-      const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
-      state_.released_energy += energy_before - energy_after;
-      settings.early_exit = post_peak_exit(history_mark);
-      stats = relax();
-      if (stats.interrupted) {
-        undo();
-        return Outcome::interrupted;
-      }
-      if (!stats.converged) fail_unconverged(lambda_target, stats, settings);
-      state_.total_iterations += stats.iterations;
-      state_.history.push_back(measure(state_.increment, lambda_target, stats.iterations,
-                                       stats.residual / stats.reference, result.broken));
-      if (on_row) on_row(*this);
-      progress_line(lambda_target, stats.iterations, stats.residual / stats.reference, true);
-      ++rebalances;
-      // Long cascades at one load: keep history.csv current for whoever watches the run.
-      if (elapsed() - last_history_write_ > 2.0) {
-        write_history();
-        last_history_write_ = elapsed();
-      }
-      // Post-peak stop inside a cascade: the specimen has lost the given fraction of its peak.
-      const double frac = model_.scene.failure.stop_at_load_fraction;
-      const double peak = peak_since(history_mark);
-      if (frac > 0 && peak > 0 && std::abs(loaded_force(state_.history.back())) < frac * peak) {
-        state_.finished = true;
-        break;
-      }
-    }
+  const Outcome outcome = relax_and_record(lambda_target, settings, 0, RowKind::step)
+                              ? break_cascade(lambda_target, settings, allow_cut)
+                              : Outcome::interrupted;
+  if (outcome != Outcome::accepted) {
+    undo_step();
+    return outcome;
   }
-  state_.lambda_before = state_.lambda;
-  state_.lambda = lambda_target;
-  peak_abs_load_ = peak_since(history_mark);
+  accept_step(lambda_target);
   return Outcome::accepted;
 }
 
-RunSummary Simulation::run() {
-  start_ = std::chrono::steady_clock::now();
-  io::ensure_writable_directory(options_.output_directory, "output.directory");
-  const auto& scene = model_.scene;
-  solver::RelaxationSettings settings;
-  settings.tolerance = scene.solver.tolerance;
-  settings.max_iterations = scene.solver.max_iterations;
-  settings.stop = options_.stop_signal;
-  settings.early_exit_tolerance = 1e-3;
-  settings.method = solver_method(scene.solver.method);
-  settings.factor.stencil = scene.solver.factor_stencil == io::FactorStencil::local
-                                ? solver::Stencil::local
-                                : solver::Stencil::tangent;
-
+RunSummary Simulation::summarize() const {
   RunSummary summary;
-  const double increment_size = 1.0 / scene.increments;
-  const int max_cut = std::max(
-      0,
-      static_cast<int>(std::floor(std::log2(1.0 / scene.failure.min_increment_fraction) + 1e-9)));
-  while (state_.increment <= scene.increments && !state_.finished) {
-    const double lambda_end = static_cast<double>(state_.increment) / scene.increments;
-    bool interrupted = false;
-    // Sub-steps of one increment; cut back (bisection) when bond breaking cascades.
-    while (state_.lambda < lambda_end - 1e-15) {
-      const double step = increment_size / std::ldexp(1.0, state_.cut_level);
-      const double target = std::min(lambda_end, state_.lambda + step);
-      const auto outcome =
-          advance(lambda_end - target < 1e-12 * increment_size ? lambda_end : target, settings,
-                  state_.cut_level < max_cut);
-      if (outcome == Outcome::interrupted) {
-        interrupted = true;
-        break;
-      }
-      if (outcome == Outcome::cut_back) {
-        ++state_.cut_level;
-        continue;
-      }
-      write_history();
-      if (state_.finished) break;  // stopped inside a cascade
-      if (state_.cut_level > 0 && state_.history.back().bonds_broken_in_row == 0)
-        --state_.cut_level;
-      // Post-peak stop: the load fell below the given fraction of the peak.
-      const double frac = scene.failure.stop_at_load_fraction;
-      if (scene.failure.enabled && frac > 0 && peak_abs_load_ > 0 &&
-          state_.history.back().broken_bonds > 0 &&
-          std::abs(loaded_force(state_.history.back())) < frac * peak_abs_load_) {
-        state_.finished = true;
-        break;
-      }
-    }
-    if (interrupted) {
-      summary.stopped_by_signal = options_.stop_signal->load();
-      break;
-    }
-    state_.cut_level = 0;
-    ++state_.increment;
-    if (on_increment) on_increment(*this, state_.increment > scene.increments || state_.finished);
-    if (options_.stop_signal && options_.stop_signal->load() != 0) {
-      summary.stopped_by_signal = options_.stop_signal->load();
-      break;
-    }
-  }
-  if (tty_ && !options_.quiet) std::fprintf(stderr, "\n");
-
   // Summary quantities from the history (loaded group and component).
   if (loaded_group_ >= 0) {
     const auto group = static_cast<std::size_t>(loaded_group_);
@@ -566,9 +473,79 @@ RunSummary Simulation::run() {
   summary.broken_bonds = state_.history.empty() ? 0 : state_.history.back().broken_bonds;
   summary.rows = static_cast<int>(state_.history.size());
   summary.wall_seconds = elapsed();
-  write_history();
-  write_summary(summary);
   return summary;
+}
+
+RunSummary Simulation::run() {
+  start_ = std::chrono::steady_clock::now();
+  const auto& scene = model_.scene;
+  solver::RelaxationSettings settings;
+  settings.tolerance = scene.solver.tolerance;
+  settings.max_iterations = scene.solver.max_iterations;
+  settings.stop = options_.stop_signal;
+  settings.early_exit_tolerance = 1e-3;
+  settings.method = solver_method(scene.solver.method);
+  settings.factor.stencil = scene.solver.factor_stencil == io::FactorStencil::local
+                                ? solver::Stencil::local
+                                : solver::Stencil::tangent;
+
+  const double increment_size = 1.0 / scene.increments;
+  const int max_cut = std::max(
+      0,
+      static_cast<int>(std::floor(std::log2(1.0 / scene.failure.min_increment_fraction) + 1e-9)));
+  int stopped_by_signal = 0;
+  try {
+    for (auto* observer : observers_) observer->started(*this);
+    while (state_.increment <= scene.increments && !state_.finished) {
+      const double lambda_end = static_cast<double>(state_.increment) / scene.increments;
+      // Sub-steps of one increment; cut back (bisection) when bond breaking cascades.
+      while (state_.lambda < lambda_end - 1e-15) {
+        const double step = increment_size / std::ldexp(1.0, state_.cut_level);
+        const double target = std::min(lambda_end, state_.lambda + step);
+        const auto outcome =
+            advance(lambda_end - target < 1e-12 * increment_size ? lambda_end : target, settings,
+                    state_.cut_level < max_cut);
+        if (outcome == Outcome::interrupted) {
+          stopped_by_signal = options_.stop_signal->load();
+          break;
+        }
+        if (outcome == Outcome::cut_back) {
+          ++state_.cut_level;
+          for (auto* observer : observers_) observer->cut_back(*this);
+          continue;
+        }
+        for (auto* observer : observers_) observer->step_accepted(*this);
+        if (state_.finished) break;  // the load-drop stop
+        if (state_.cut_level > 0 && state_.history.back().bonds_broken_in_row == 0)
+          --state_.cut_level;
+      }
+      if (stopped_by_signal != 0) break;
+      state_.cut_level = 0;
+      ++state_.increment;
+      const bool final = state_.increment > scene.increments || state_.finished;
+      for (auto* observer : observers_) observer->increment_accepted(*this, final);
+      if (options_.stop_signal && options_.stop_signal->load() != 0) {
+        stopped_by_signal = options_.stop_signal->load();
+        break;
+      }
+    }
+    if (tty_ && !options_.quiet) std::fprintf(stderr, "\n");
+
+    RunSummary summary = summarize();
+    summary.stopped_by_signal = stopped_by_signal;
+    for (auto* observer : observers_) {
+      if (stopped_by_signal != 0)
+        observer->interrupted(*this, summary);
+      else
+        observer->finished(*this, summary);
+    }
+    return summary;
+  } catch (const RunError& e) {
+    std::string message = e.what();
+    for (auto* observer : observers_)
+      if (const auto note = observer->run_failed(*this); !note.empty()) message += "\n" + note;
+    throw RunError(message);
+  }
 }
 
 }  // namespace lpm::app

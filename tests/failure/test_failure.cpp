@@ -1,5 +1,5 @@
-// Progressive failure against the references of docs/theory.md §9 and the acceptance criteria:
-// ply strengths (UD 0°, UD 90°), first-ply and final failure of a [0/90]s coupon (CLT), a
+// Progressive failure against the references of docs/theory.md §9 and the acceptance
+// criteria: ply strengths (UD 0°, UD 90°), first-ply and final failure of a [0/90]s coupon (CLT), a
 // double-cantilever beam (corrected beam theory) and the breaking protocol (batch vs single
 // bond, bond symmetry after every row, no NaN).
 // The references are computed here from the material data, never taken from the engine.
@@ -95,7 +95,8 @@ Run run(const json& scene_in, const std::string& name, int threads = 2) {
   Run out;
   lpm::app::Simulation sim(model, options);
   // Both ends of every bond agree after every row (i→j broken ⇔ j→i broken), and nothing is NaN.
-  sim.on_row = [&out](const lpm::app::Simulation& s) {
+  lpm::app::RunCallbacks callbacks;
+  callbacks.on_row = [&out](const lpm::app::Simulation& s, lpm::app::RowKind) {
     ++out.rows_checked;
     const auto& bonds = s.model().bonds;
     for (std::uint32_t b = 0; b < bonds.num_bond_ends(); ++b)
@@ -104,6 +105,7 @@ Run run(const json& scene_in, const std::string& name, int threads = 2) {
     for (double u : s.displacement())
       if (!std::isfinite(u)) out.finite_every_row = false;
   };
+  sim.add_observer(callbacks);
   out.summary = sim.run();
   out.history = sim.history();
   for (std::size_t g = 0; g < model.boundary.groups.size(); ++g)
@@ -397,7 +399,8 @@ TEST_CASE(
   // 2 layers through the thickness) and R = 0.0625 (2 048), opened to ±0.03 mm: the crack has run
   // about two thirds of the ligament. Compared: the energy dissipated, W − U (external work minus
   // the strain energy left), and the same per unit of new crack area (broken matrix bonds × 4R²),
-  // i.e. the lattice's fracture energy. docs/theory.md §9's s_c ∝ R^-½ is what makes them independent of R.
+  // i.e. the lattice's fracture energy. docs/theory.md §9's s_c ∝ R^-½ is what makes them
+  // independent of R.
   std::vector<double> dissipated, fracture_energy;
   for (const double R : {0.125, 0.0625}) {
     const auto r = run(compact_tension(R, 0.03, 30), "ct" + std::to_string(R));

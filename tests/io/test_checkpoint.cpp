@@ -292,9 +292,11 @@ TEST_CASE(
   a_options.output_directory = dir.path / "a";
   a_options.stop_signal = &stop;
   lpm::app::Simulation a(a_model, a_options);
-  a.on_increment = [&](const lpm::app::Simulation& s, bool) {
+  lpm::app::RunCallbacks callbacks;
+  callbacks.on_increment = [&](const lpm::app::Simulation& s, bool) {
     if (s.state().increment - 1 == 4) stop = SIGTERM;
   };
+  a.add_observer(callbacks);
   const auto a_summary = a.run();
   REQUIRE(a_summary.stopped_by_signal == SIGTERM);
   REQUIRE(a.state().increment == 5);

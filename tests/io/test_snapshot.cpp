@@ -165,11 +165,13 @@ TEST_CASE("snapshot: after a run the relaxation's shell sums are those of the co
   options.quiet = true;
   lpm::app::Simulation sim(m, options);
   std::vector<double> from_relaxation, recomputed;
-  sim.on_increment = [&](const lpm::app::Simulation& s, bool) {
+  lpm::app::RunCallbacks callbacks;
+  callbacks.on_increment = [&](const lpm::app::Simulation& s, bool) {
     from_relaxation =
         lpm::io::stress_vtk_order(m, s.state().displacement, s.relaxation().shell_sums().data());
     recomputed = lpm::io::stress_vtk_order(m, s.state().displacement, nullptr);
   };
+  sim.add_observer(callbacks);
   sim.run();
   REQUIRE(!recomputed.empty());
   CHECK(from_relaxation == recomputed);

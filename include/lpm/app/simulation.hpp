@@ -1,6 +1,7 @@
 #pragma once
-// The run driver: load increments, warm start, relaxation, progressive bond breaking with
-// cut-back, measurements, output files.
+// The stepping of a run: load increments, warm start, relaxation, progressive bond breaking with
+// cut-back, measurements. What is written, and when, is up to the observers (app/observer.hpp;
+// the executable's outputs are app/outputs.hpp, put together by app/run.hpp).
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "lpm/app/model.hpp"
+#include "lpm/app/observer.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/io/history.hpp"
 #include "lpm/io/record.hpp"
@@ -17,9 +19,9 @@
 namespace lpm::app {
 
 struct RunOptions {
-  std::filesystem::path output_directory;
-  int threads = 1;
-  bool quiet = false;
+  std::filesystem::path output_directory;  // where the output observers write (app/outputs.hpp)
+  int threads = 1;                         // reported in summary.json
+  bool quiet = false;                      // no progress line, no solver notes
   const std::atomic<int>* stop_signal = nullptr;  // set asynchronously by SIGINT/SIGTERM
 };
 
@@ -41,7 +43,7 @@ struct RunState {
 
   /// The one list of the fields (io/record.hpp): checkpoint datasets state/<name> (scalars and
   /// per-DOF arrays) and <name>/ (the history rows, io::HistoryRow's list), the copies of
-  /// Simulation::advance and of the executable's last good state.
+  /// Simulation::begin_step/undo_step and of the last good state (app::CheckpointOutput).
   template <class F>
   static constexpr void for_each_field(F&& f) {
     using S = RunState;
@@ -89,39 +91,68 @@ class Simulation {
 
   /// Replace the fresh state by a restored one (checkpoint restart).
   void restore(RunState state);
+  /// `observer` is called at the named points of every later run() (app/observer.hpp), after the
+  /// ones added before it. It must outlive the run.
+  void add_observer(RunObserver& observer) { observers_.push_back(&observer); }
+  /// Run to the end: every increment, the load-drop stop or a stop signal. A RunError (a step
+  /// that failed, an output that could not be written) carries the observers' notes.
   RunSummary run();
 
   const RunState& state() const { return state_; }
   const std::vector<io::HistoryRow>& history() const { return state_.history; }
   const std::vector<double>& displacement() const { return state_.displacement; }
-  /// Called after every accepted increment (checkpoint and VTK writers hook in here).
-  std::function<void(const Simulation&, bool final)> on_increment;
-  /// Called after every history row (each converged relaxation, including every re-equilibration
-  /// after bonds broke; rows of a step that is later cut back are reported too).
-  std::function<void(const Simulation&)> on_row;
 
   const solver::DynamicRelaxation& relaxation() const { return relaxation_; }
   const Model& model() const { return model_; }
+  const RunOptions& options() const { return options_; }
   int loaded_group() const { return loaded_group_; }
   int loaded_axis() const { return loaded_axis_; }
   double elapsed() const;
 
  private:
   enum class Outcome { accepted, cut_back, interrupted };
+  /// One (sub-)step to `lambda_target`: begin_step, warm_start, relax_and_record, break_cascade,
+  /// then accept_step, or undo_step on a cut back or a signal.
+  Outcome advance(double lambda_target, const solver::RelaxationSettings& settings, bool allow_cut);
+  /// Remember everything a step changes, so that undo_step can restore it.
+  void begin_step();
+  /// Back to the state at begin_step (bond states, run state, history rows, frozen fragments).
+  void undo_step();
+  /// Extrapolate the last two converged states linearly in the load factor (frozen particles
+  /// keep their displacement).
+  void warm_start(double lambda_target);
+  /// Relax at `lambda_target` and append the converged state's history row (`broken_now`: bonds
+  /// broken just before). False if a stop signal abandoned the relaxation; RunError if it failed.
+  bool relax_and_record(double lambda_target, const solver::RelaxationSettings& settings,
+                        std::int64_t broken_now, RowKind kind);
+  /// Break the most critical bond(s) and re-relax at the same load until nothing breaks. Returns
+  /// cut_back when the step overshot the onset of breaking or the cascade runs away (and
+  /// `allow_cut`).
+  Outcome break_cascade(double lambda_target, solver::RelaxationSettings& settings, bool allow_cut);
+  /// The step's load factor becomes the converged one; the peak and the load-drop stop follow.
+  void accept_step(double lambda_target);
+  /// The loaded group's load has fallen below failure.stop_at_load_fraction of `peak` after bonds
+  /// broke (the post-peak stop).
+  bool below_stop_fraction(double peak) const;
+  /// Detached fragments: frozen_, and the critical stretches with their bonds masked.
+  void find_frozen();
+  const std::vector<double>& critical_in_use() const {
+    return critical_masked_ ? masked_critical_ : critical_;
+  }
   /// After a break: stop relaxing once the load has clearly fallen below the stop fraction of the
   /// peak (solver::RelaxationSettings::early_exit), or nothing when the scene has no such stop.
   std::function<bool(const std::vector<double>&)> post_peak_exit(std::size_t history_mark) const;
   /// Largest |load| of the loaded group: before this step, or in its rows from `history_mark` on.
   double peak_since(std::size_t history_mark) const;
-  Outcome advance(double lambda_target, const solver::RelaxationSettings& settings, bool allow_cut);
+  /// The history row of the current state (no running totals: record_row adds those).
   io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
-                         double residual, std::int64_t broken_now);
+                         double residual, std::int64_t broken_now) const;
+  /// Append `row` with the running totals (external work, released energy) and its wall time.
+  void record_row(io::HistoryRow row);
   double loaded_force(const io::HistoryRow& row) const;
-  void write_history() const;
-  void write_summary(const RunSummary& summary) const;
+  RunSummary summarize() const;
   void progress_line(double load_factor, std::int64_t iterations, double residual, bool final);
-  [[noreturn]] void fail_unconverged(double lambda, const solver::RelaxationStats& stats,
-                                     const solver::RelaxationSettings& settings);
+  [[noreturn]] void fail_step(const std::string& message);
 
   Model& model_;
   RunOptions options_;
@@ -130,13 +161,19 @@ class Simulation {
   std::vector<double> critical_;
   failure::BondBreaker breaker_;
   std::vector<std::uint8_t> saved_bond_state_;
-  RunState saved_state_;  // the state at the start of a step, without history rows (undo)
+  RunState saved_state_;          // the state at the start of a step, without history rows (undo)
+  std::size_t history_mark_ = 0;  // history rows at the start of the step
+  // Detached fragments of the current step: frozen particles (empty without failure) and the
+  // critical stretches in use (critical_, or masked_critical_ with the fragments' bonds at 0).
+  std::vector<std::uint8_t> frozen_;
+  std::vector<double> masked_critical_;
+  bool critical_masked_ = false;
+  std::vector<RunObserver*> observers_;
   std::vector<double> shell_scratch_;
   std::vector<std::string> group_names_;
   std::chrono::steady_clock::time_point start_;
   int loaded_group_ = -1, loaded_axis_ = 0;
   double peak_abs_load_ = 0;
-  double last_history_write_ = 0;
   bool tty_ = false;
 };
 
