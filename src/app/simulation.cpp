@@ -114,7 +114,6 @@ Simulation::Simulation(Model& model, RunOptions options)
         failure::detached_particles(model.bonds, model.boundary, model.particles.size()));
   }
   copy_run_state(state_, saved_state_, /*arrays=*/true);
-  for (const auto& g : model.boundary.groups) group_names_.push_back(g.name);
   // The loaded group: the first one with the largest non-zero prescription (displacement first).
   for (auto kind : {io::Prescription::displacement, io::Prescription::force}) {
     double best = 0;

@@ -170,7 +170,6 @@ class Simulation {
   bool critical_masked_ = false;
   std::vector<RunObserver*> observers_;
   std::vector<double> shell_scratch_;
-  std::vector<std::string> group_names_;
   std::chrono::steady_clock::time_point start_;
   int loaded_group_ = -1, loaded_axis_ = 0;
   double peak_abs_load_ = 0;
