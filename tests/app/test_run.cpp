@@ -309,3 +309,44 @@ TEST_CASE("run driver: a failed step checkpoints the last good state and says wh
     fs::remove_all(dir);
   }
 }
+
+TEST_CASE(
+    "run driver: stopped by a signal after increment 4 and resumed with RunRequest::restart, the "
+    "run ends as an uninterrupted one") {
+  const auto dir = lpm::test::scratch_dir("run", "resume");
+  const auto ref_dir = dir / "ref", cut_dir = dir / "cut";
+  fs::create_directories(ref_dir);
+  fs::create_directories(cut_dir);
+  std::ostringstream report;
+  auto ref = request_for(ref_dir, notched_coupon(0, 0));
+  lpm::app::run_scene(ref, report);
+
+  auto cut = request_for(cut_dir, notched_coupon(0, 0));
+  std::atomic<int> stop{0};
+  cut.stop_signal = &stop;
+  lpm::app::RunCallbacks stop_after_4;
+  stop_after_4.on_increment = [&stop](const lpm::app::Simulation& sim, bool) {
+    if (sim.state().increment - 1 == 4) stop = SIGTERM;
+  };
+  cut.observers = {&stop_after_4};
+  REQUIRE(lpm::app::run_scene(cut, report).stopped_by_signal == SIGTERM);
+  // Resumed into the same directory, as `lpm-dr --restart out/checkpoint.h5` would.
+  cut.stop_signal = nullptr;
+  cut.restart = cut_dir / "out" / "checkpoint.h5";
+  EventLog log;
+  cut.observers = {&log};
+  CHECK(lpm::app::run_scene(cut, report).stopped_by_signal == 0);
+  CHECK(log.increments_done == std::vector<int>{5, 6});  // only the increments left
+  // history.csv but its wall_seconds column, and the final state.
+  auto strip_wall = [](const std::string& csv) {
+    std::istringstream in(csv);
+    std::string line, out;
+    while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+    return out;
+  };
+  CHECK(strip_wall(slurp(ref_dir / "out" / "history.csv")) ==
+        strip_wall(slurp(cut_dir / "out" / "history.csv")));
+  CHECK(slurp(ref_dir / "out" / "profiles" / "mid.csv") ==
+        slurp(cut_dir / "out" / "profiles" / "mid.csv"));
+  fs::remove_all(dir);
+}
