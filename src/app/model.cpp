@@ -85,6 +85,12 @@ void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
 Model build_model(const io::Scene& scene) {
   Model model;
   model.scene = scene;
+  // The failure criteria first, as when the config parser read them: the scene keeps their blocks.
+  for (const auto& mat : scene.materials)
+    model.material_criteria.push_back(
+        failure::parse_criterion(mat.failure, failure::CriterionSite::ply));
+  model.interface_criterion =
+      failure::parse_criterion(scene.interface_failure, failure::CriterionSite::interface);
   std::vector<lattice::PlyLayers> layers;
   model.grid = lattice::make_grid(scene, layers, model.warnings);
   check_cutouts(scene, model.grid);
@@ -259,10 +265,13 @@ std::string describe_model(const Model& m) {
 
 failure::FailureInputs failure_inputs(const Model& model) {
   failure::FailureInputs in;
-  for (const auto& ply : model.plies)
-    in.plies.push_back(
-        {ply.angle, &model.scene.materials[static_cast<std::size_t>(ply.material)], ply.springs});
-  in.interface = model.scene.interface_failure;
+  for (const auto& ply : model.plies) {
+    const auto material = static_cast<std::size_t>(ply.material);
+    in.plies.push_back({ply.angle,
+                        {model.scene.materials[material].constants, ply.springs},
+                        model.material_criteria[material]});
+  }
+  in.interface = model.interface_criterion;
   in.radius = model.grid.radius;
   in.scatter = model.scene.failure.scatter;
   in.seed = model.scene.failure.seed;

@@ -34,120 +34,6 @@ DamageGroup damage_group(const bonds::BondTable& bonds, const std::uint8_t* part
 
 namespace {
 
-// Energy calibration (docs/theory.md §9): a crack plane normal to material axis n cuts, per 4R² of
-// area, one axial bond and four diagonals: G_c·4R² = R² s_c² (k_n + 4 k_d + 4 k_d').
-double energy_stretch(const material::SpringConstants& s, int normal_axis, double Gc,
-                      double radius) {
-  double k_sum = 0;
-  switch (normal_axis) {
-    case 0:
-      k_sum = s.k[0] + 4 * s.k[3] + 4 * s.k[4];
-      break;  // k1 + 4k7 + 4k11
-    case 1:
-      k_sum = s.k[1] + 4 * s.k[3] + 4 * s.k[5];
-      break;  // k3 + 4k7 + 4k15
-    default:
-      k_sum = s.k[2] + 4 * s.k[4] + 4 * s.k[5];
-      break;  // k5 + 4k11 + 4k15
-  }
-  (void)radius;  // the R dependence enters through the k (∝ R): s_c ∝ R^(-1/2)
-  return std::sqrt(4.0 * Gc / k_sum);
-}
-
-/// Critical stretch of `family` in a ply (material frame) under criterion c.
-double ply_stretch(const io::FailureCriterion& c, const PlyFailure& ply,
-                   const io::MaterialSpec& mat, Family family, double radius) {
-  const auto& e = mat.constants;
-  using K = io::FailureCriterion::Kind;
-  switch (c.kind) {
-    case K::none:
-      return 0.0;
-    case K::strength:
-      switch (family) {
-        case Family::a1:
-          return c.Xt / e.E1;
-        case Family::a2:
-          return c.Yt / e.E2;
-        case Family::a3:
-          return c.Zt / e.E3;
-        case Family::d12:
-          return c.S12 / (2 * e.G12);
-        case Family::d13:
-          return c.S13 / (2 * e.G13);
-        case Family::d23:
-          return c.S23 / (2 * e.G23);
-      }
-      return 0.0;
-    case K::energy: {
-      // Fibre bonds: a plane normal to the fibre; transverse: planes normal to 2 and 3 (mode I);
-      // diagonals: the weaker of the two planes they cross, with the mode II toughness.
-      const double fibre_G = c.G1c;  // (a dedicated fibre toughness would go here)
-      switch (family) {
-        case Family::a1:
-          return energy_stretch(ply.springs, 0, fibre_G, radius);
-        case Family::a2:
-          return energy_stretch(ply.springs, 1, c.G1c, radius);
-        case Family::a3:
-          return energy_stretch(ply.springs, 2, c.G1c, radius);
-        case Family::d12:
-          return std::min(energy_stretch(ply.springs, 0, c.G2c, radius),
-                          energy_stretch(ply.springs, 1, c.G2c, radius));
-        case Family::d13:
-          return std::min(energy_stretch(ply.springs, 0, c.G2c, radius),
-                          energy_stretch(ply.springs, 2, c.G2c, radius));
-        case Family::d23:
-          return std::min(energy_stretch(ply.springs, 1, c.G2c, radius),
-                          energy_stretch(ply.springs, 2, c.G2c, radius));
-      }
-      return 0.0;
-    }
-    case K::stretch:
-      switch (family) {
-        case Family::a1:
-          return c.fibre;
-        case Family::a2:
-        case Family::a3:
-          return c.transverse;
-        default:
-          return c.shear;
-      }
-  }
-  return 0.0;
-}
-
-/// Interface bond (joins two plies): normal (±z) bonds open in mode I, inclined bonds in shear.
-double interface_stretch(const io::FailureCriterion& c, const FailureInputs& in,
-                         const std::vector<std::uint8_t>& particle_ply, std::size_t i,
-                         std::size_t j, int d) {
-  const bool normal = kDirections[d].dx == 0 && kDirections[d].dy == 0;
-  const auto& pi = in.plies[particle_ply[i]];
-  const auto& pj = in.plies[particle_ply[j]];
-  const auto& ei = pi.material->constants;
-  const auto& ej = pj.material->constants;
-  using K = io::FailureCriterion::Kind;
-  switch (c.kind) {
-    case K::strength: {
-      if (normal) return c.Zt / (0.5 * (ei.E3 + ej.E3));
-      // Inclined interface bonds carry the interlaminar shear: use the mean out-of-plane shear
-      // modulus.
-      const double G = 0.25 * (ei.G13 + ei.G23 + ej.G13 + ej.G23);
-      return c.S13 / (2 * G);
-    }
-    case K::energy: {
-      // The interface plane is normal to z (material axis 3 in both 0° and 90° plies): average the
-      // two sides.
-      const double si = energy_stretch(pi.springs, 2, normal ? c.G1c : c.G2c, in.radius);
-      const double sj = energy_stretch(pj.springs, 2, normal ? c.G1c : c.G2c, in.radius);
-      return 0.5 * (si + sj);
-    }
-    case K::stretch:
-      return normal ? c.transverse : c.shear;
-    case K::none:
-      return 0.0;
-  }
-  return 0.0;
-}
-
 std::uint64_t splitmix64(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -170,7 +56,7 @@ void check_failure_data(const io::Scene& scene) {
   if (!scene.failure.enabled) return;
   for (std::size_t p = 0; p < scene.plies.size(); ++p) {
     const auto& mat = scene.materials[scene.plies[p].material];
-    if (mat.failure.kind == io::FailureCriterion::Kind::none) {
+    if (!mat.failure.given()) {
       throw InputError("materials.\"" + mat.name +
                        "\".failure: failure is enabled but this material (laminate.plies[" +
                        std::to_string(p) +
@@ -184,14 +70,16 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
                                        const std::vector<std::uint8_t>& no_fail,
                                        const FailureInputs& in) {
   std::vector<double> crit(bonds.num_bond_ends(), 0.0);
-  const bool interface_given = in.interface.kind != io::FailureCriterion::Kind::none;
+  const bool interface_given = in.interface.has_value();
   // Per ply and direction, the ply's own value (a small table: no per-bond criterion logic).
   std::vector<double> table(in.plies.size() * bonds::kNumDirections);
   for (std::size_t p = 0; p < in.plies.size(); ++p) {
-    const auto& mat = *in.plies[p].material;
+    const auto& ply = in.plies[p];
     for (int d = 0; d < bonds::kNumDirections; ++d)
-      table[p * bonds::kNumDirections + d] = ply_stretch(
-          mat.failure, in.plies[p], mat, bonds::family_in_ply(d, in.plies[p].angle), in.radius);
+      table[p * bonds::kNumDirections + d] =
+          ply.criterion ? ply_stretch(*ply.criterion, ply.properties,
+                                      bonds::family_in_ply(d, ply.angle), in.radius)
+                        : 0.0;  // a ply without a criterion never breaks
   }
   const double cov = in.scatter;
   const auto n = static_cast<std::ptrdiff_t>(particle_ply.size());
@@ -201,9 +89,13 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
     for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
       const auto j = static_cast<std::size_t>(bonds.neighbour[b]);
       const int d = bonds.direction[b];
-      double s = (interface_given && particle_ply[i] != particle_ply[j])
-                     ? interface_stretch(in.interface, in, particle_ply, i, j, d)
-                     : table[particle_ply[i] * bonds::kNumDirections + d];
+      // Interface bonds: normal (±z) ones open in mode I, inclined ones in shear.
+      double s =
+          (interface_given && particle_ply[i] != particle_ply[j])
+              ? interface_stretch(*in.interface, in.plies[particle_ply[i]].properties,
+                                  in.plies[particle_ply[j]].properties,
+                                  kDirections[d].dx == 0 && kDirections[d].dy == 0, in.radius)
+              : table[particle_ply[i] * bonds::kNumDirections + d];
       if (cov > 0 && s > 0) {
         // Key the draw by the bond (lower particle index + its direction), the same at both ends.
         const std::uint64_t lo = std::min(i, j);

@@ -26,7 +26,7 @@ std::string describe(const json& value) {
 JsonObject::JsonObject(const json& value, std::string path, std::string file)
     : value_(value), path_(std::move(path)), file_(std::move(file)) {
   if (!value_.is_object()) {
-    throw InputError(file_ + ": " + (path_.empty() ? std::string("top level") : path_) +
+    throw InputError(file_prefix() + (path_.empty() ? std::string("top level") : path_) +
                      ": expected an object, got " + describe(value_));
   }
 }
@@ -76,11 +76,11 @@ void JsonObject::fail(const std::string& key, const std::string& expected) const
       }
     }
   }
-  throw InputError(file_ + ": " + child_path(key) + ": expected " + expected + ", got " + got);
+  throw InputError(file_prefix() + child_path(key) + ": expected " + expected + ", got " + got);
 }
 
 void JsonObject::fail_here(const std::string& message) const {
-  throw InputError(file_ + ": " + (path_.empty() ? std::string("top level") : path_) + ": " +
+  throw InputError(file_prefix() + (path_.empty() ? std::string("top level") : path_) + ": " +
                    message);
 }
 
@@ -191,7 +191,7 @@ std::vector<double> JsonObject::numbers(const std::string& key, std::size_t coun
 void JsonObject::finish() const {
   for (auto it = value_.begin(); it != value_.end(); ++it) {
     if (!used_.count(it.key())) {
-      throw InputError(file_ + ": " + child_path(it.key()) +
+      throw InputError(file_prefix() + child_path(it.key()) +
                        ": unknown key (check the spelling; see docs/config.md for the keys of " +
                        (path_.empty() ? std::string("the top level") : path_) + ")");
     }

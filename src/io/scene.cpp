@@ -82,41 +82,9 @@ int axis_index(const std::string& name) {
   return -1;
 }
 
-FailureCriterion parse_criterion(JsonObject f, bool interface) {
-  FailureCriterion c;
-  const std::string kind = f.choice("criterion", {"strength", "energy", "stretch"}, "");
-  if (kind.empty()) f.fail("criterion", "\"strength\", \"energy\" or \"stretch\"");
-  if (kind == "strength") {
-    c.kind = FailureCriterion::Kind::strength;
-    if (interface) {
-      c.Zt = f.positive("Zt");
-      c.S13 = f.positive("S13");
-    } else {
-      c.Xt = f.positive("Xt");
-      c.Yt = f.positive("Yt");
-      c.S12 = f.positive("S12");
-      c.Zt = f.positive("Zt", c.Yt);
-      c.S13 = f.positive("S13", c.S12);
-      c.S23 = f.positive("S23", c.S12);
-    }
-  } else if (kind == "energy") {
-    c.kind = FailureCriterion::Kind::energy;
-    c.G1c = f.positive("G1c");
-    c.G2c = f.positive("G2c", c.G1c);
-  } else {
-    c.kind = FailureCriterion::Kind::stretch;
-    if (interface) {
-      c.transverse = f.positive("transverse");
-      c.shear = f.positive("shear", c.transverse);
-      c.fibre = c.transverse;
-    } else {
-      c.fibre = f.positive("fibre");
-      c.transverse = f.positive("transverse");
-      c.shear = f.positive("shear");
-    }
-  }
-  f.finish();
-  return c;
+// The criterion is read by the failure layer when the model is built (failure/criterion.hpp).
+CriterionBlock criterion_block(const JsonObject& f) {
+  return {f.value(), f.path()};
 }
 
 MaterialSpec parse_material(const std::string& name, JsonObject m) {
@@ -149,7 +117,7 @@ MaterialSpec parse_material(const std::string& name, JsonObject m) {
   spec.closure = m.choice("closure", {"tensor", "cyclic"}, "tensor") == "cyclic"
                      ? material::Closure::cyclic
                      : material::Closure::tensor;
-  if (m.has("failure")) spec.failure = parse_criterion(m.object("failure"), false);
+  if (m.has("failure")) spec.failure = criterion_block(m.object("failure"));
   m.finish();
   return spec;
 }
@@ -559,8 +527,7 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
     }
     if (laminate.has("interface")) {
       JsonObject itf = laminate.object("interface");
-      if (itf.has("failure"))
-        scene.interface_failure = parse_criterion(itf.object("failure"), true);
+      if (itf.has("failure")) scene.interface_failure = criterion_block(itf.object("failure"));
       itf.finish();
     }
     laminate.finish();

@@ -1,5 +1,6 @@
 #pragma once
 // The model built from a scene: lattice, plies, bonds, constants, boundary prescriptions.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,10 @@ struct Model {
       no_fail;  // per particle: 1 = inside a failure.no_fail region (or empty)
   std::vector<std::string> warnings;
   forces::ContactSet contact;  // crack-face contact pairs (empty unless scene.contact)
+  // Failure criterion of each scene material (none if it gives none) and of the interface, read
+  // from the scene's blocks (failure/criterion.hpp).
+  std::vector<std::optional<failure::Criterion>> material_criteria;
+  std::optional<failure::Criterion> interface_criterion;
 
   double particle_volume() const { return 8.0 * grid.radius * grid.radius * grid.radius; }
   forces::LatticeView view() const {

@@ -3,9 +3,11 @@
 // stretches from the plies' (and the interface's) failure data, and the breaking step.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "lpm/bonds/bond_table.hpp"
+#include "lpm/failure/criterion.hpp"
 #include "lpm/forces/forces.hpp"
 #include "lpm/io/scene.hpp"
 #include "lpm/loading/boundary.hpp"
@@ -19,18 +21,18 @@ inline constexpr int kNumDamageGroups = 4;
 const char* damage_group_name(DamageGroup g);
 
 /// What the failure layer needs of one ply of the stack (not the scene, not the model): its angle
-/// about z, its material (elastic constants and failure criterion) and its spring constants.
+/// about z, its elastic and spring constants, and its material's failure criterion (if any).
 struct PlyFailure {
   double angle = 0;  // degrees
-  const io::MaterialSpec* material = nullptr;
-  material::SpringConstants springs;
+  PlyProperties properties;
+  std::optional<Criterion> criterion;
 };
 
 /// The failure data of a run: the plies, the interface criterion, the lattice radius (the energy
 /// calibration depends on it through the spring constants) and the strength scatter.
 struct FailureInputs {
   std::vector<PlyFailure> plies;
-  io::FailureCriterion interface;
+  std::optional<Criterion> interface;
   double radius = 0;
   double scatter = 0;  // coefficient of variation
   std::uint64_t seed = 1;

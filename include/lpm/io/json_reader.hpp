@@ -11,6 +11,7 @@ namespace lpm::io {
 
 class JsonObject {
  public:
+  /// `file` starts every message; empty: they start with the JSON path (the caller names the file).
   JsonObject(const nlohmann::json& value, std::string path, std::string file);
 
   bool has(const std::string& key) const;
@@ -42,6 +43,8 @@ class JsonObject {
   const nlohmann::json& value() const { return value_; }
 
  private:
+  std::string file_prefix() const { return file_.empty() ? std::string() : file_ + ": "; }
+
   const nlohmann::json& value_;
   std::string path_;
   std::string file_;

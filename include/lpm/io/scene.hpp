@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,15 +18,14 @@ namespace lpm::io {
 enum class Units { SI, mm_N_MPa };
 const char* units_name(Units u);
 
-/// How a ply's (or the interface's) critical bond stretches are derived (docs/theory.md §9).
-struct FailureCriterion {
-  enum class Kind { none, strength, energy, stretch } kind = Kind::none;
-  // strength: ply Xt, Yt, S12 (+ optional Zt, S13, S23); interface Zt, S13.
-  double Xt = 0, Yt = 0, Zt = 0, S12 = 0, S13 = 0, S23 = 0;
-  // energy: critical energy release rates (mode I, mode II).
-  double G1c = 0, G2c = 0;
-  // stretch: explicit critical stretches per family group.
-  double fibre = 0, transverse = 0, shear = 0;
+/// A failure criterion block as written ({"criterion": ..., its keys}): how a ply's (or the
+/// interface's) critical bond stretches are derived (docs/theory.md §9). The config layer only
+/// checks that it is an object; failure::parse_criterion (failure/criterion.hpp) reads it strictly
+/// while the model is built, so that the criteria live with their critical stretches.
+struct CriterionBlock {
+  nlohmann::json value;  // null: no criterion given
+  std::string path;      // its JSON path, for messages (materials.IM7.failure)
+  bool given() const { return !value.is_null(); }
 };
 
 struct MaterialSpec {
@@ -33,7 +33,7 @@ struct MaterialSpec {
   material::EngineeringConstants constants;
   bool isotropic_input = false;
   material::Closure closure = material::Closure::tensor;
-  FailureCriterion failure;
+  CriterionBlock failure;
 };
 
 struct PlySpec {
@@ -165,7 +165,7 @@ struct Scene {
   double contact_penalty = 1.0;
   std::vector<MaterialSpec> materials;
   std::vector<PlySpec> plies;
-  FailureCriterion interface_failure;
+  CriterionBlock interface_failure;
   double length = 0, width = 0;
   std::vector<CutoutSpec> cutouts;
   std::vector<GroupSpec> groups;
