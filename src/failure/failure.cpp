@@ -5,6 +5,7 @@
 
 #include "lpm/core/error.hpp"
 #include "lpm/core/reduce.hpp"
+#include "lpm/forces/bond_law.hpp"
 
 namespace lpm::failure {
 
@@ -151,11 +152,8 @@ double BondBreaker::max_ratio(const forces::LatticeView& v, const double* u,
       if (v.state[b] != bonds::kIntact) continue;
       const auto j = static_cast<std::size_t>(v.neighbour[b]);
       const int d = v.direction[b];
-      const double L0 = v.constants->rest_length[kDirections[d].shell];
-      const double* xi = v.constants->offset[d];
-      const double rx = xi[0] + u[3 * j] - u[3 * i], ry = xi[1] + u[3 * j + 1] - u[3 * i + 1],
-                   rz = xi[2] + u[3 * j + 2] - u[3 * i + 2];
-      const double stretch = (std::sqrt(rx * rx + ry * ry + rz * rz) - L0) / L0;
+      const double stretch = forces::stretch(forces::bond_vector(v.constants->offset[d], u, i, j),
+                                             v.constants->rest_length[kDirections[d].shell]);
       if (stretch <= 0 || crit[b] <= 0) continue;  // compression never breaks a bond
       ratio_[b] = stretch / crit[b];
       best = std::max(best, ratio_[b]);

@@ -137,11 +137,9 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
     if (state[b] != kIntact) continue;
     const auto j = static_cast<std::size_t>(neighbour[b]);
     const int d = direction[b];
-    const double rx = dt.ox[d] + (u[3 * j] - uix);
-    const double ry = dt.oy[d] + (u[3 * j + 1] - uiy);
-    const double rz = dt.oz[d] + (u[3 * j + 2] - uiz);
-    const double length = std::sqrt(rx * rx + ry * ry + rz * rz);
-    const double elongation = length - dt.rest[d];
+    const BondVector r = bond_vector(dt.ox[d], dt.oy[d], dt.oz[d], u[3 * j] - uix,
+                                     u[3 * j + 1] - uiy, u[3 * j + 2] - uiz);
+    const double dL = elongation(r, dt.rest[d]);
     const double* __restrict kj = k + static_cast<std::size_t>(ply[j]) * kNumDirections;
     // Unweighted instantiation: w = 1 is a compile-time constant and the products fold away.
     double wi = 1.0, wj = 1.0;
@@ -154,15 +152,15 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
       const int s = dt.shell[d];
       const double* Sj = &sums[kShellSumStride * j + 2 * s];
       const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
-      F = weighted_bond_tension(wi, wj, ki[d], kj[d], Ti[d], Tj[d], elongation, Si[2 * s],
-                                Si[2 * s + 1], Sj[0], Sj[1]);
+      F = weighted_bond_tension(wi, wj, ki[d], kj[d], Ti[d], Tj[d], dL, Si[2 * s], Si[2 * s + 1],
+                                Sj[0], Sj[1]);
     } else {
-      F = local_tension(wi * ki[d], wj * kj[d], elongation);
+      F = local_tension(wi * ki[d], wj * kj[d], dL);
     }
-    const double q = F / length;
-    fx += q * rx;
-    fy += q * ry;
-    fz += q * rz;
+    const double q = F / r.length;
+    fx += q * r.x;
+    fy += q * r.y;
+    fz += q * r.z;
   }
   f[3 * i] = fx;
   f[3 * i + 1] = fy;
@@ -214,10 +212,9 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
       if (state[b] != kIntact) continue;
       const auto j = static_cast<std::size_t>(neighbour[b]);
       const int d = direction[b];
-      const double rx = dt.ox[d] + (u[3 * j] - uix);
-      const double ry = dt.oy[d] + (u[3 * j + 1] - uiy);
-      const double rz = dt.oz[d] + (u[3 * j + 2] - uiz);
-      double half = 0.5 * (std::sqrt(rx * rx + ry * ry + rz * rz) - dt.rest[d]);
+      const BondVector r = bond_vector(dt.ox[d], dt.oy[d], dt.oz[d], u[3 * j] - uix,
+                                       u[3 * j + 1] - uiy, u[3 * j + 2] - uiz);
+      double half = 0.5 * elongation(r, dt.rest[d]);
       if constexpr (Weighted) half *= 1.0 + (weight[b] & 1);
       const int sh = dt.shell[d];
       acc[2 * sh] += half;

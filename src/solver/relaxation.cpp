@@ -7,6 +7,7 @@
 
 #include "lpm/core/error.hpp"
 #include "lpm/core/reduce.hpp"
+#include "lpm/forces/bond_law.hpp"
 
 namespace lpm::solver {
 
@@ -70,25 +71,25 @@ void DynamicRelaxation::update_masses() {
       // Surface-correction weights scale each end's constants and its shell-sum terms, so a
       // coupling through a shared end scales with both bond ends' weights there.
       const double wi = forces::self_weight(v, b), wj = forces::mate_weight(v, b);
-      double coupling = std::abs(0.25 * (wi * c.k[pi + d] + wj * c.k[pj + d]) +
-                                 0.25 * (wi * c.T[pi + d] + wj * c.T[pj + d])) *
+      double coupling = std::abs(forces::bond_constant(wi, wj, c.k[pi + d], c.k[pj + d]) +
+                                 forces::bond_constant(wi, wj, c.T[pi + d], c.T[pj + d])) *
                         2.0 * unit_abs_sum[d];
       if (c.nonlocal) {
         for (std::uint32_t m = v.row_begin[i]; m < v.row_begin[i + 1]; ++m) {
           const int dm = v.direction[m];
           if (m == b || v.state[m] != kIntact || kDirections[dm].shell != s) continue;
-          coupling +=
-              std::abs(0.125 * wi * forces::self_weight(v, m) * (c.T[pi + d] + c.T[pi + dm])) *
-              2.0 * unit_abs_sum[dm];
+          coupling += std::abs(forces::shell_coupling(wi, forces::self_weight(v, m), c.T[pi + d],
+                                                      c.T[pi + dm])) *
+                      2.0 * unit_abs_sum[dm];
         }
         for (std::uint32_t m = v.row_begin[j]; m < v.row_begin[j + 1]; ++m) {
           const int dm = v.direction[m];
           if (static_cast<std::size_t>(v.neighbour[m]) == i || v.state[m] != kIntact ||
               kDirections[dm].shell != s)
             continue;
-          coupling +=
-              std::abs(0.125 * wj * forces::self_weight(v, m) * (c.T[pj + d] + c.T[pj + dm])) *
-              2.0 * unit_abs_sum[dm];
+          coupling += std::abs(forces::shell_coupling(wj, forces::self_weight(v, m), c.T[pj + d],
+                                                      c.T[pj + dm])) *
+                      2.0 * unit_abs_sum[dm];
         }
       }
       for (int a = 0; a < 3; ++a) row[a] += unit_abs[d][a] * coupling;

@@ -1,24 +1,76 @@
 #pragma once
-// The LPM bond law (docs/theory.md §2, §5) as small inline functions; the loops live in forces.hpp.
+// The LPM bond (docs/theory.md §2, §5) in one place: its geometry (bond vector, length,
+// elongation, stretch, unit direction) and the bond law (tension and the coefficients of its
+// derivatives), as small inline functions. The loops live in forces.cpp; the failure check
+// (failure.cpp), the ADR masses (solver/relaxation.cpp) and the tangent use these.
 #include <cmath>
+#include <cstddef>
 
 namespace lpm::forces {
 
-/// ΔL = |ξ + η| − L0 for reference bond vector ξ and relative displacement η (geometrically exact).
+// ---- Geometry ----------------------------------------------------------------------------------
+
+/// The current bond vector r = ξ + η of reference bond vector ξ and relative displacement
+/// η = u_j − u_i, and its length |r| (geometrically exact).
+struct BondVector {
+  double x, y, z, length;
+};
+
+inline BondVector bond_vector(double xi_x, double xi_y, double xi_z, double eta_x, double eta_y,
+                              double eta_z) {
+  const double rx = xi_x + eta_x, ry = xi_y + eta_y, rz = xi_z + eta_z;
+  return {rx, ry, rz, std::sqrt(rx * rx + ry * ry + rz * rz)};
+}
+
+/// The bond vector from particle i to particle j (u: 3 displacements per particle).
+inline BondVector bond_vector(const double* xi, const double* u, std::size_t i, std::size_t j) {
+  return bond_vector(xi[0], xi[1], xi[2], u[3 * j] - u[3 * i], u[3 * j + 1] - u[3 * i + 1],
+                     u[3 * j + 2] - u[3 * i + 2]);
+}
+
+/// Elongation ΔL = |r| − L0.
+inline double elongation(const BondVector& r, double rest_length) {
+  return r.length - rest_length;
+}
+
+/// Stretch ΔL / L0: what the failure criteria's critical stretches bound.
+inline double stretch(const BondVector& r, double rest_length) {
+  return (r.length - rest_length) / rest_length;
+}
+
+/// ΔL = |ξ + η| − L0, and the unit vector of ξ + η in `unit`.
 inline double bond_elongation(const double* xi, double eta_x, double eta_y, double eta_z,
                               double rest_length, double* unit) {
-  const double rx = xi[0] + eta_x, ry = xi[1] + eta_y, rz = xi[2] + eta_z;
-  const double length = std::sqrt(rx * rx + ry * ry + rz * rz);
-  const double inv = 1.0 / length;
-  unit[0] = rx * inv;
-  unit[1] = ry * inv;
-  unit[2] = rz * inv;
-  return length - rest_length;
+  const BondVector r = bond_vector(xi[0], xi[1], xi[2], eta_x, eta_y, eta_z);
+  const double inv = 1.0 / r.length;
+  unit[0] = r.x * inv;
+  unit[1] = r.y * inv;
+  unit[2] = r.z * inv;
+  return elongation(r, rest_length);
+}
+
+// ---- The bond law ------------------------------------------------------------------------------
+// Each end i of bond ij holds the constants of its own ply, kⁱ and Tⁱ, for the half bond
+// δl = ΔL/2, and a surface-correction weight wⁱ (1, or 2 where the end stands in for its missing
+// collinear twin: docs/surface_correction.md) that scales them and its shell-sum terms. With the
+// per-shell sums Sⁱ = Σ_m w_m δl_m and Wⁱ = Σ_m w_m T_m δl_m of each end (forces.hpp, pass 1):
+//   F = ¼(wⁱkⁱ + wʲkʲ) ΔL + ¼(wⁱTⁱSⁱ + wⁱWⁱ + wʲTʲSʲ + wʲWʲ).
+
+/// Bond ij's share of a constant c held by both ends: ¼(wⁱcⁱ + wʲcʲ). Of the k: the local
+/// springs' ∂F/∂ΔL.
+inline double bond_constant(double w_i, double w_j, double c_i, double c_j) {
+  return 0.25 * (w_i * c_i + w_j * c_j);
+}
+
+/// ∂F_b/∂ΔL_m for two bonds b, m of one shell meeting at an end where b has weight w_b and m has
+/// w_m: ⅛ w_b w_m (T_b + T_m) (docs/theory.md §5), the nonlocal coupling.
+inline double shell_coupling(double w_b, double w_m, double T_b, double T_m) {
+  return 0.125 * w_b * w_m * (T_b + T_m);
 }
 
 /// The local part of the tension of bond ij: ¼(kⁱ + kʲ) ΔL (all of it when every T = 0).
 inline double local_tension(double k_i, double k_j, double elongation) {
-  return 0.25 * (k_i + k_j) * elongation;
+  return bond_constant(1.0, 1.0, k_i, k_j) * elongation;
 }
 
 /// Tension of bond ij: ∂E/∂ΔL_ij with each end's own constants and shell sums S, W.
