@@ -19,6 +19,7 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/core/error.hpp"
+#include "lpm/failure/criterion.hpp"
 #include "lpm/io/scene.hpp"
 #include "lpm/lattice/lattice.hpp"
 
@@ -324,6 +325,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
     const lpm::io::Scene scene = lpm::io::parse_scene(text, "fuzz.json");
+    // build_model parses the failure criteria (failure/criterion.hpp); parse them here as well so
+    // that scenes too large to build still feed that parser.
+    for (const auto& m : scene.materials)
+      (void)lpm::failure::parse_criterion(m.failure, lpm::failure::CriterionSite::ply);
+    (void)lpm::failure::parse_criterion(scene.interface_failure,
+                                        lpm::failure::CriterionSite::interface);
     // The same grid build_model starts from (make_grid does its own range checks).
     std::vector<lpm::lattice::PlyLayers> layers;
     std::vector<std::string> warnings;
