@@ -13,7 +13,7 @@
 #include <string>
 
 #include "lpm/app/model.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/solver/sparse_factor.hpp"
 #include "lpm/solver/stiffness.hpp"
 

@@ -41,7 +41,7 @@
 #include "lpm/app/model.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/solver/relaxation.hpp"
 
 namespace {

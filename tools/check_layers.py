@@ -14,17 +14,17 @@ import sys
 LAYERS = [
     ["core"],
     ["material"],
+    ["config"],
     ["lattice", "bonds", "loading"],
     ["forces"],
     ["failure"],
     ["solver"],
-    ["io"],
+    ["output"],
     ["app"],
 ]
 # Upward edges that exist today (docs/architecture.md says why and where they are going).
 KNOWN = {
-    ("lattice", "io"), ("bonds", "io"), ("loading", "io"), ("failure", "io"),  # the scene types
-    ("io", "app"),  # checkpoint, snapshot, profiles read the model and the run state
+    ("output", "app"),  # checkpoint, snapshot, profiles read the model and the run state
 }
 
 INCLUDE = re.compile(r'#include\s+"lpm/([a-z_]+)/')

@@ -58,7 +58,7 @@ VTK_TYPES = {"Float64": "<f8", "Float32": "<f4", "Int64": "<i8", "Int32": "<i4",
 
 def read_vtu(path: Path) -> dict:
     """Points, point data and TimeValue of an UnstructuredGrid .vtu with raw appended data
-    (what src/io/vtk.cpp writes). Returns {"points": (N,3), "point_data": {name: array
+    (what src/output/vtk.cpp writes). Returns {"points": (N,3), "point_data": {name: array
     (N,) or (N,k)}, "time": float or None}."""
     try:
         raw = path.read_bytes()

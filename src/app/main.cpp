@@ -20,12 +20,12 @@
 #include "lpm/app/simulation.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/io/atomic_file.hpp"
-#include "lpm/io/checkpoint.hpp"
-#include "lpm/io/profiles.hpp"
-#include "lpm/io/scene.hpp"
-#include "lpm/io/snapshot.hpp"
-#include "lpm/io/vtk.hpp"
+#include "lpm/output/atomic_file.hpp"
+#include "lpm/output/checkpoint.hpp"
+#include "lpm/output/profiles.hpp"
+#include "lpm/config/scene.hpp"
+#include "lpm/output/snapshot.hpp"
+#include "lpm/output/vtk.hpp"
 
 namespace {
 

@@ -12,7 +12,7 @@
 #include "lpm/core/error.hpp"
 #include "lpm/core/memory.hpp"
 #include "lpm/core/reduce.hpp"
-#include "lpm/io/atomic_file.hpp"
+#include "lpm/output/atomic_file.hpp"
 
 namespace lpm::app {
 

@@ -1,4 +1,4 @@
-#include "lpm/io/json_reader.hpp"
+#include "lpm/config/json_reader.hpp"
 
 #include <algorithm>
 #include <cctype>

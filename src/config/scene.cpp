@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/json_reader.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/json_reader.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace lpm::io {
 

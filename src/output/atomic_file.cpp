@@ -1,4 +1,4 @@
-#include "lpm/io/atomic_file.hpp"
+#include "lpm/output/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "lpm/io/checkpoint.hpp"
+#include "lpm/output/checkpoint.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <type_traits>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/h5_archive.hpp"
+#include "lpm/output/h5_archive.hpp"
 
 namespace lpm::io {
 
@@ -63,7 +63,7 @@ std::uint64_t get_u64_scalar(const H5Reader& in, const std::string& name) {
   return in.get_u64(name, 1)[0];
 }
 
-// The archive type of a field's values (io/record.hpp lists the fields): float64 for floating
+// The archive type of a field's values (output/record.hpp lists the fields): float64 for floating
 // point, int64 for integers and flags.
 template <class T>
 using Stored = std::conditional_t<std::is_floating_point_v<T>, double, std::int64_t>;

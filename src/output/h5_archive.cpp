@@ -1,4 +1,4 @@
-#include "lpm/io/h5_archive.hpp"
+#include "lpm/output/h5_archive.hpp"
 
 #include <hdf5.h>
 #include <xxhash.h>
@@ -19,7 +19,7 @@
 #include <utility>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/atomic_file.hpp"
+#include "lpm/output/atomic_file.hpp"
 
 namespace lpm::io {
 

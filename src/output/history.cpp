@@ -1,4 +1,4 @@
-#include "lpm/io/history.hpp"
+#include "lpm/output/history.hpp"
 
 #include <cstdio>
 #include <type_traits>

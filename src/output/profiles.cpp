@@ -1,4 +1,4 @@
-#include "lpm/io/profiles.hpp"
+#include "lpm/output/profiles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "lpm/core/error.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/atomic_file.hpp"
+#include "lpm/output/atomic_file.hpp"
 
 namespace lpm::io {
 

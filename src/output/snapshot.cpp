@@ -1,4 +1,4 @@
-#include "lpm/io/snapshot.hpp"
+#include "lpm/output/snapshot.hpp"
 
 #include <algorithm>
 #include <chrono>

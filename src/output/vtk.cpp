@@ -1,4 +1,4 @@
-#include "lpm/io/vtk.hpp"
+#include "lpm/output/vtk.hpp"
 
 #include <algorithm>
 #include <array>
@@ -12,7 +12,7 @@
 #include <string_view>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/atomic_file.hpp"
+#include "lpm/output/atomic_file.hpp"
 
 namespace lpm::io {
 

@@ -22,9 +22,9 @@
 #include "../support/cli.hpp"
 #include "../support/files.hpp"
 #include "lpm/app/model.hpp"
-#include "lpm/io/checkpoint.hpp"
-#include "lpm/io/scene.hpp"
-#include "lpm/io/snapshot.hpp"
+#include "lpm/output/checkpoint.hpp"
+#include "lpm/config/scene.hpp"
+#include "lpm/output/snapshot.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -334,7 +334,7 @@ nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoi
 int read_vtu(const fs::path& file, const nlohmann::json& expected) {
   const auto expected_path = fs::path(file).concat(".expected.json");
   write(expected_path, expected.dump());
-  const auto script = fs::path(LPM_SOURCE_DIR) / "tests" / "io" / "read_vtu.py";
+  const auto script = fs::path(LPM_SOURCE_DIR) / "tests" / "output" / "read_vtu.py";
   const std::string cmd = "/usr/bin/python3 " + quote(script.string()) + " --reader vtk " +
                           quote(file.string()) + " " + quote(expected_path.string());
   const int status = std::system(cmd.c_str());

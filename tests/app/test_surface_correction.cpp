@@ -14,7 +14,7 @@
 #include "../support/coupon.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace fs = std::filesystem;
 

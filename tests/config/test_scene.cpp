@@ -1,7 +1,7 @@
 #include <doctest/doctest.h>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 
 using namespace lpm;
 

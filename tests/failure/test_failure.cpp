@@ -18,7 +18,7 @@
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

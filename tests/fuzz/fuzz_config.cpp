@@ -19,7 +19,7 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/core/error.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace {

@@ -24,7 +24,7 @@
 #include "lpm/app/simulation.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/io/checkpoint.hpp"
+#include "lpm/output/checkpoint.hpp"
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
 

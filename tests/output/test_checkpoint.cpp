@@ -1,8 +1,8 @@
-// Checkpoints (io/checkpoint): every RunState field survives a round trip exactly, the model
+// Checkpoints (output/checkpoint): every RunState field survives a round trip exactly, the model
 // identity refuses foreign and edited scenes and accepts output-only edits, and — in process —
 // a run stopped after an increment and resumed from its checkpoint ends bitwise identical to an
 // uninterrupted one (RunState + bond states are all a resumed run needs).
-#include "lpm/io/checkpoint.hpp"
+#include "lpm/output/checkpoint.hpp"
 
 #include <doctest/doctest.h>
 #include <unistd.h>
@@ -17,9 +17,9 @@
 #include "lpm/app/simulation.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/io/atomic_file.hpp"
-#include "lpm/io/h5_archive.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/output/atomic_file.hpp"
+#include "lpm/output/h5_archive.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace fs = std::filesystem;
 using lpm::app::RunState;

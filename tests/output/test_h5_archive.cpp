@@ -1,4 +1,4 @@
-#include "lpm/io/h5_archive.hpp"
+#include "lpm/output/h5_archive.hpp"
 
 #include <doctest/doctest.h>
 #include <hdf5.h>
@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/atomic_file.hpp"
+#include "lpm/output/atomic_file.hpp"
 
 namespace fs = std::filesystem;
 using lpm::InputError;

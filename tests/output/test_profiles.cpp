@@ -11,7 +11,7 @@
 #include "../support/scenes.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/profiles.hpp"
+#include "lpm/output/profiles.hpp"
 
 using namespace lpm;
 

@@ -1,4 +1,4 @@
-// Records declared once (io/record.hpp): io::HistoryRow and app::RunState list every member in
+// Records declared once (output/record.hpp): io::HistoryRow and app::RunState list every member in
 // their for_each_field, and that list drives history.csv, the checkpoint and the state copies.
 // These tests fail when a member is added to a record but not to its list (the member count),
 // when a listed field is lost or mixed up on the way (every field carries a value of its own
@@ -23,10 +23,10 @@
 
 #include "../support/files.hpp"
 #include "lpm/app/simulation.hpp"
-#include "lpm/io/checkpoint.hpp"
-#include "lpm/io/h5_archive.hpp"
-#include "lpm/io/history.hpp"
-#include "lpm/io/record.hpp"
+#include "lpm/output/checkpoint.hpp"
+#include "lpm/output/h5_archive.hpp"
+#include "lpm/output/history.hpp"
+#include "lpm/output/record.hpp"
 
 namespace fs = std::filesystem;
 using lpm::app::RunState;
@@ -113,7 +113,7 @@ std::vector<std::string> split(const std::string& line) {
   return cells;
 }
 
-// What layout version 1 stores (io/checkpoint.hpp): dataset -> type class, element size and
+// What layout version 1 stores (output/checkpoint.hpp): dataset -> type class, element size and
 // dataspace (S scalar, A 1-D array).
 const std::map<std::string, std::string>& layout_v1() {
   static const std::map<std::string, std::string> layout = {

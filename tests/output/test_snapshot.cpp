@@ -1,7 +1,7 @@
-// Snapshots of a model state (io/snapshot): the point-data fields against values computed here
+// Snapshots of a model state (output/snapshot): the point-data fields against values computed here
 // from first principles, and the written .vtu read back by an independent reader (VTK's own
-// Python reader via tests/io/read_vtu.py).
-#include "lpm/io/snapshot.hpp"
+// Python reader via tests/output/read_vtu.py).
+#include "lpm/output/snapshot.hpp"
 
 #include <doctest/doctest.h>
 #include <unistd.h>
@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kReader = fs::path(LPM_SOURCE_DIR) / "tests" / "io" / "read_vtu.py";
+const fs::path kReader = fs::path(LPM_SOURCE_DIR) / "tests" / "output" / "read_vtu.py";
 
 struct TempDir {
   fs::path path;

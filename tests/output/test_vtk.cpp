@@ -1,4 +1,4 @@
-#include "lpm/io/vtk.hpp"
+#include "lpm/output/vtk.hpp"
 
 #include <doctest/doctest.h>
 #include <unistd.h>
@@ -29,7 +29,7 @@ using lpm::io::write_vtu;
 namespace {
 
 #ifdef LPM_SOURCE_DIR
-const fs::path reader_script = fs::path(LPM_SOURCE_DIR) / "tests" / "io" / "read_vtu.py";
+const fs::path reader_script = fs::path(LPM_SOURCE_DIR) / "tests" / "output" / "read_vtu.py";
 #else
 const fs::path reader_script = fs::path(__FILE__).parent_path() / "read_vtu.py";
 #endif
@@ -70,7 +70,7 @@ std::vector<std::string> available_readers() {
   return readers;
 }
 
-/// Run tests/io/read_vtu.py with `reader` on `file` against `expected`; returns its exit status.
+/// Run tests/output/read_vtu.py with `reader` on `file` against `expected`; returns its exit status.
 /// `quiet` hides the checker's output (for checks that are meant to find a mismatch).
 int run_reader(const std::string& reader, const fs::path& file, const nlohmann::json& expected,
                bool quiet = false) {

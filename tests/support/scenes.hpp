@@ -5,7 +5,7 @@
 #include <string>
 
 #include "lpm/app/model.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace lpm::test {
 

@@ -6,7 +6,7 @@
 #include "lpm/bonds/bond_table.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/lattice/lattice.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/material/orthotropic.hpp"

@@ -10,8 +10,8 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/io/history.hpp"
-#include "lpm/io/record.hpp"
+#include "lpm/output/history.hpp"
+#include "lpm/output/record.hpp"
 #include "lpm/solver/relaxation.hpp"
 
 namespace lpm::app {
@@ -39,7 +39,7 @@ struct RunState {
   std::vector<double> displacement, displacement_before;
   std::vector<io::HistoryRow> history;
 
-  /// The one list of the fields (io/record.hpp): checkpoint datasets state/<name> (scalars and
+  /// The one list of the fields (output/record.hpp): checkpoint datasets state/<name> (scalars and
   /// per-DOF arrays) and <name>/ (the history rows, io::HistoryRow's list), the copies of
   /// Simulation::advance and of the executable's last good state.
   template <class F>

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "lpm/bonds/directions.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace lpm::bonds {

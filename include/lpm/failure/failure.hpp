@@ -7,7 +7,7 @@
 
 #include "lpm/bonds/bond_table.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/material/spring_constants.hpp"
 

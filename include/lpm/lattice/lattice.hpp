@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace lpm::lattice {
 

@@ -27,7 +27,7 @@
 //   history/   rows, then one array per io::HistoryRow::for_each_field entry (int64 or float64,
 //              rows × values per row: group_values 6·groups, broken_by_group 4)
 //   vtk/       times, files: the .pvd entries written up to this state
-// Adding a field to either record adds a dataset (tests/io/test_records.cpp pins layout 1): bump
+// Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 1): bump
 // kCheckpointLayoutVersion with it, and refuse or convert the older layout in read_checkpoint.
 #include <cstdint>
 #include <filesystem>
@@ -37,7 +37,7 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
-#include "lpm/io/vtk.hpp"
+#include "lpm/output/vtk.hpp"
 
 namespace lpm::io {
 

@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "lpm/io/record.hpp"
+#include "lpm/output/record.hpp"
 
 namespace lpm::io {
 
@@ -50,8 +50,8 @@ struct HistoryRow {
     for (const double f : total_force) group_values.push_back(f);
   }
 
-  /// The one list of the fields (io/record.hpp): history.csv columns in this order, checkpoint
-  /// datasets history/<name> (docs/cli.md, io/checkpoint.hpp).
+  /// The one list of the fields (output/record.hpp): history.csv columns in this order, checkpoint
+  /// datasets history/<name> (docs/cli.md, output/checkpoint.hpp).
   template <class F>
   static constexpr void for_each_field(F&& f) {
     using R = HistoryRow;

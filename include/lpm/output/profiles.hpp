@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "lpm/app/model.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace lpm::io {
 

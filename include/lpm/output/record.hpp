@@ -6,7 +6,7 @@
 //
 // that calls `f(io::Field<Record, T>{...})` once per data member, in declaration order. That list
 // drives every place that handles the fields one by one: the history.csv columns
-// (io/history.cpp), the checkpoint's datasets on write and read (io/checkpoint.cpp) and the copies
+// (output/history.cpp), the checkpoint's datasets on write and read (output/checkpoint.cpp) and the copies
 // of a run state (app/simulation.cpp, the executable's last good state). Each of those visitors
 // ends in a static_assert, so a field of a type it does not know is a compile error, never a
 // silently skipped field.

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "lpm/app/model.hpp"
-#include "lpm/io/vtk.hpp"
+#include "lpm/output/vtk.hpp"
 
 namespace lpm::io {
 
