@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """Check that #include "lpm/<concern>/..." edges point down the layer order (docs/architecture.md).
 
-Usage: tools/check_layers.py [REPO]      exit 0 if every upward edge is in KNOWN, 1 otherwise
+Usage: tools/check_layers.py [REPO]          exit 0 if every upward edge is in KNOWN, 1 otherwise
+       tools/check_layers.py --graph [REPO]  also print every edge between concerns (with the
+                                             number of includes), top layer first
 
 An upward edge not in KNOWN fails (a new violation). So does an edge in KNOWN that no longer
 exists: remove it from the list, so that the list only ever shrinks.
@@ -22,18 +24,20 @@ LAYERS = [
     ["output"],
     ["app"],
 ]
-# Upward edges that exist today (docs/architecture.md says why and where they are going).
-KNOWN = {
-    ("output", "app"),  # checkpoint, snapshot, profiles read the model and the run state
-}
+# Upward edges that exist today. None: the list only ever shrinks, and it is empty.
+KNOWN = set()
 
 INCLUDE = re.compile(r'#include\s+"lpm/([a-z_]+)/')
 
 
 def main():
-    repo = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ".")
+    args = sys.argv[1:]
+    graph = "--graph" in args
+    args = [a for a in args if a != "--graph"]
+    repo = pathlib.Path(args[0] if args else ".")
     level = {c: i for i, layer in enumerate(LAYERS) for c in layer}
     edges = {}
+    counts = {}
     for root in ("src", "include/lpm"):
         for path in sorted((repo / root).rglob("*.[ch]pp")):
             concern = path.relative_to(repo / root).parts[0]
@@ -48,8 +52,15 @@ def main():
                 if target not in level:
                     print(f"check_layers: {path}:{line_no}: unknown concern '{target}'")
                     return 1
+                if target != concern:
+                    counts[(concern, target)] = counts.get((concern, target), 0) + 1
                 if level[target] > level[concern]:
                     edges.setdefault((concern, target), []).append(f"{path}:{line_no}")
+    if graph:
+        for concern in sorted(level, key=lambda c: (-level[c], c)):
+            targets = sorted((t for (c, t) in counts if c == concern),
+                             key=lambda t: (-level[t], t))
+            print(f"{concern:8} -> " + ", ".join(f"{t} ({counts[(concern, t)]})" for t in targets))
     failed = False
     for edge, where in sorted(edges.items()):
         if edge not in KNOWN:

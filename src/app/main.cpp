@@ -18,12 +18,12 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/output/atomic_file.hpp"
 #include "lpm/output/checkpoint.hpp"
 #include "lpm/output/profiles.hpp"
-#include "lpm/config/scene.hpp"
 #include "lpm/output/snapshot.hpp"
 #include "lpm/output/vtk.hpp"
 
@@ -210,7 +210,7 @@ class RunOutput {
   void snapshot(const lpm::app::Simulation& sim, int done, const double* shell_sums) {
     const auto name = lpm::io::snapshot_file_name(done);
     const auto stats =
-        lpm::io::write_snapshot(series_.path().parent_path() / name, model_,
+        lpm::io::write_snapshot(series_.path().parent_path() / name, lpm::app::model_parts(model_),
                                 sim.state().displacement, done, model_.scene.output, shell_sums);
     series_.add(done, name);
     ++snapshots_;
@@ -280,7 +280,7 @@ lpm::io::Checkpoint load_restart(const std::filesystem::path& path, const lpm::a
   try {
     auto c = lpm::io::read_checkpoint(path);  // missing, truncated, corrupted, not a checkpoint
     lpm::io::check_compatible(c, identity, path);  // foreign scene, edited model, other version
-    lpm::io::check_bond_states(model, c.bond_state, path);
+    lpm::io::check_bond_states(lpm::app::model_parts(model), c.bond_state, path);
     return c;
   } catch (const lpm::InputError& e) {
     throw lpm::InputError(std::string("--restart: ") + e.what());
@@ -350,11 +350,12 @@ int run(int argc, char** argv) {
     std::cout << lpm::app::describe_solver(model);
     if (args.count("restart")) {  // check the checkpoint against the scene, too
       const std::filesystem::path path = args["restart"].as<std::string>();
-      if (scene.failure.enabled) lpm::failure::check_failure_data(scene);
+      if (scene.failure.enabled) lpm::failure::check_failure_data(lpm::app::failure_inputs(model));
       const auto critical =
           scene.failure.enabled ? lpm::app::critical_stretches(model) : std::vector<double>{};
-      const auto checkpoint =
-          load_restart(path, model, lpm::io::identify(model, read_text(config), critical));
+      const auto checkpoint = load_restart(
+          path, model,
+          lpm::io::identify(scene, lpm::app::model_parts(model), read_text(config), critical));
       std::cout << "ok: checkpoint " << path.string() << " belongs to this scene ("
                 << checkpoint.state.increment - 1 << " of " << scene.increments
                 << " increments done, load factor " << checkpoint.state.lambda << ", "
@@ -378,7 +379,8 @@ int run(int argc, char** argv) {
   lpm::app::Simulation simulation(model, run_options);
   const auto critical =
       scene.failure.enabled ? lpm::app::critical_stretches(model) : std::vector<double>{};
-  const auto identity = lpm::io::identify(model, read_text(config), critical);
+  const auto identity =
+      lpm::io::identify(scene, lpm::app::model_parts(model), read_text(config), critical);
   RunOutput output(model, identity, output_directory, args.count("keep-checkpoints") > 0, quiet);
   if (args.count("restart")) {
     const std::filesystem::path path = args["restart"].as<std::string>();
@@ -409,7 +411,9 @@ int run(int argc, char** argv) {
     output.on_signal(simulation);
   } else {
     output.at_end(simulation);
-    if (const int n = lpm::io::write_profiles(output_directory, model, simulation.displacement());
+    if (const int n =
+            lpm::io::write_profiles(output_directory, scene.output.profiles,
+                                    lpm::app::model_parts(model), simulation.displacement());
         n > 0 && !quiet)
       std::cerr << "profiles: " << n << " file(s) in " << (output_directory / "profiles").string()
                 << "\n";

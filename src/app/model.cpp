@@ -86,7 +86,10 @@ Model build_model(const io::Scene& scene) {
   Model model;
   model.scene = scene;
   std::vector<lattice::PlyLayers> layers;
-  model.grid = lattice::make_grid(scene, layers, model.warnings);
+  std::vector<double> ply_thickness;
+  for (const auto& ply : scene.plies) ply_thickness.push_back(ply.thickness);
+  model.grid = lattice::make_grid(scene.radius, scene.length, scene.width, ply_thickness, layers,
+                                  model.warnings);
   check_cutouts(scene, model.grid);
 
   const std::size_t sites = static_cast<std::size_t>(model.grid.nx) * model.grid.ny * model.grid.nz;
@@ -278,6 +281,11 @@ std::vector<double> ply_angles(const Model& model) {
   std::vector<double> angles;
   for (const auto& ply : model.plies) angles.push_back(ply.angle);
   return angles;
+}
+
+io::ModelParts model_parts(const Model& model) {
+  return {model.grid,   model.particles,         model.bonds,      model.constants, model.boundary,
+          model.view(), model.particle_volume(), ply_angles(model)};
 }
 
 }  // namespace lpm::app

@@ -106,7 +106,7 @@ Simulation::Simulation(Model& model, RunOptions options)
   state_.displacement.assign(dofs, 0.0);
   state_.displacement_before.assign(dofs, 0.0);
   if (model.scene.failure.enabled) {
-    failure::check_failure_data(model.scene);
+    failure::check_failure_data(failure_inputs(model));
     critical_ = critical_stretches(model);
     saved_bond_state_.resize(model.bonds.num_bond_ends());
     shell_scratch_.resize(forces::kShellSumStride * model.particles.size());

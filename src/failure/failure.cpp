@@ -166,10 +166,9 @@ double hashed_normal(std::uint64_t seed, std::uint64_t key) {
 
 }  // namespace
 
-void check_failure_data(const io::Scene& scene) {
-  if (!scene.failure.enabled) return;
-  for (std::size_t p = 0; p < scene.plies.size(); ++p) {
-    const auto& mat = scene.materials[scene.plies[p].material];
+void check_failure_data(const FailureInputs& in) {
+  for (std::size_t p = 0; p < in.plies.size(); ++p) {
+    const auto& mat = *in.plies[p].material;
     if (mat.failure.kind == io::FailureCriterion::Kind::none) {
       throw InputError("materials.\"" + mat.name +
                        "\".failure: failure is enabled but this material (laminate.plies[" +

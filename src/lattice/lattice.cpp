@@ -35,18 +35,18 @@ int whole_spacings(double extent, double spacing, const std::string& what) {
   return static_cast<int>(rounded);
 }
 
-Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
-               std::vector<std::string>& warnings) {
+Grid make_grid(double radius, double length, double width, const std::vector<double>& ply_thickness,
+               std::vector<PlyLayers>& plies, std::vector<std::string>& warnings) {
   Grid grid;
-  grid.radius = scene.radius;
+  grid.radius = radius;
   const double h = grid.spacing();
-  grid.nx = whole_spacings(scene.length, h, "specimen.length");
-  grid.ny = whole_spacings(scene.width, h, "specimen.width");
+  grid.nx = whole_spacings(length, h, "specimen.length");
+  grid.ny = whole_spacings(width, h, "specimen.width");
   plies.clear();
   int layer = 0;
-  for (std::size_t p = 0; p < scene.plies.size(); ++p) {
+  for (std::size_t p = 0; p < ply_thickness.size(); ++p) {
     const std::string what = "laminate.plies[" + std::to_string(p) + "].thickness";
-    const int n = whole_spacings(scene.plies[p].thickness, h, what);
+    const int n = whole_spacings(ply_thickness[p], h, what);
     if (n < 4) {
       warnings.push_back(what + ": only " + std::to_string(n) +
                          " particle layer(s) through the ply; through-thickness stresses need >= 4 "
@@ -61,7 +61,8 @@ Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
           "larger lattice.radius");
     }
   }
-  if (scene.plies.size() > 255) throw InputError("laminate.plies: at most 255 plies are supported");
+  if (ply_thickness.size() > 255)
+    throw InputError("laminate.plies: at most 255 plies are supported");
   grid.nz = layer;
   // nx·ny·nz must not wrap around in the std::size_t products the callers form.
   if (const double sites = static_cast<double>(grid.nx) * grid.ny * grid.nz; sites > 1e15) {

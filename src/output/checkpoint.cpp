@@ -194,7 +194,7 @@ std::string model_defining_json(const std::string& config_text, const std::strin
   return j.dump();  // nlohmann::json keeps object keys sorted; numbers round-trip
 }
 
-std::uint64_t model_fingerprint(const app::Model& m) {
+std::uint64_t model_fingerprint(const ModelParts& m) {
   Fingerprint f;
   const int grid[3] = {m.grid.nx, m.grid.ny, m.grid.nz};
   f.add_bytes(grid, sizeof grid);
@@ -226,25 +226,25 @@ std::uint64_t critical_hash(const std::vector<double>& critical) {
   return xxh64(critical.data(), critical.size() * sizeof(double));
 }
 
-ModelIdentity identify(const app::Model& model, const std::string& config_text,
+ModelIdentity identify(const Scene& scene, const ModelParts& model, const std::string& config_text,
                        const std::vector<double>& critical) {
   ModelIdentity id;
   id.version = LPM_VERSION;
-  id.title = model.scene.title;
-  id.config = model.scene.source.string();
+  id.title = scene.title;
+  id.config = scene.source.string();
   id.scene_json = model_defining_json(config_text, id.config);
   id.scene_hash = xxh64(id.scene_json.data(), id.scene_json.size());
   id.model_fingerprint = model_fingerprint(model);
   id.critical_hash = critical_hash(critical);
   id.particles = static_cast<std::int64_t>(model.particles.size());
   id.bond_ends = static_cast<std::int64_t>(model.bonds.num_bond_ends());
-  id.increments = model.scene.increments;
+  id.increments = scene.increments;
   for (const auto& g : model.boundary.groups) id.groups.push_back(g.name);
   return id;
 }
 
 CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelIdentity& id,
-                                 const app::RunState& s, double wall_seconds,
+                                 const RunState& s, double wall_seconds,
                                  std::span<const std::uint8_t> bond_state,
                                  const std::vector<VtkSeries::Entry>& vtk_entries) {
   const auto start = std::chrono::steady_clock::now();
@@ -265,14 +265,14 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
   out.put_scalar("identity/increments", id.increments);
   out.put_string("identity/groups", join(id.groups));
 
-  // The run state (app::RunState::for_each_field): scalars and per-DOF arrays, the bond states,
+  // The run state (RunState::for_each_field): scalars and per-DOF arrays, the bond states,
   // then the history rows.
-  app::RunState::for_each_field([&](const auto& field) {
+  RunState::for_each_field([&](const auto& field) {
     using T = FieldType<decltype(field)>;
     const std::string name = "state/" + std::string(field.name);
     const auto& value = s.*field.member;
     if constexpr (std::is_floating_point_v<T>) {
-      out.put_scalar(name, field.member == &app::RunState::wall_offset ? wall_seconds : value);
+      out.put_scalar(name, field.member == &RunState::wall_offset ? wall_seconds : value);
     } else if constexpr (std::is_arithmetic_v<T>) {
       out.put_scalar(name, static_cast<std::int64_t>(value));
     } else if constexpr (std::is_same_v<T, std::vector<double>>) {
@@ -282,7 +282,7 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
     }
   });
   out.put("bonds/state", bond_state);
-  app::RunState::for_each_field([&](const auto& field) {
+  RunState::for_each_field([&](const auto& field) {
     if constexpr (kIsRows<FieldType<decltype(field)>>)
       put_rows(out, std::string(field.name) + "/", s.*field.member);
   });
@@ -337,7 +337,7 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
 
   auto& s = c.state;
   const auto dofs = 3 * static_cast<std::size_t>(id.particles);
-  app::RunState::for_each_field([&](const auto& field) {
+  RunState::for_each_field([&](const auto& field) {
     using T = FieldType<decltype(field)>;
     const std::string name = "state/" + std::string(field.name);
     auto& value = s.*field.member;
@@ -360,7 +360,7 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
     throw bad("the stored load factors are out of range");
   c.bond_state = in.get_u8("bonds/state", static_cast<std::size_t>(id.bond_ends));
 
-  app::RunState::for_each_field([&](const auto& field) {
+  RunState::for_each_field([&](const auto& field) {
     using T = FieldType<decltype(field)>;
     if constexpr (kIsRows<T>) {
       const std::string group = std::string(field.name) + "/";
@@ -477,7 +477,7 @@ void check_compatible(const Checkpoint& c, const ModelIdentity& now,
                      "checkpoint's (this program derives them differently)");
 }
 
-void check_bond_states(const app::Model& model, std::span<const std::uint8_t> state,
+void check_bond_states(const ModelParts& model, std::span<const std::uint8_t> state,
                        const std::filesystem::path& path) {
   const auto& bonds = model.bonds;
   if (state.size() != bonds.num_bond_ends())

@@ -12,7 +12,7 @@
 
 namespace lpm::io {
 
-std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const app::Model& model) {
+std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const ModelParts& model) {
   const auto& ps = model.particles;
   const std::size_t n = ps.num_owned;
   std::vector<std::int32_t> out;
@@ -64,16 +64,15 @@ std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const app::Mod
   return out;
 }
 
-std::vector<std::pair<std::string, std::string>> format_profiles(const app::Model& model,
-                                                                 const std::vector<double>& u) {
+std::vector<std::pair<std::string, std::string>> format_profiles(
+    const std::vector<ProfileSpec>& specs, const ModelParts& model, const std::vector<double>& u) {
   std::vector<std::pair<std::string, std::string>> files;
-  const auto& specs = model.scene.output.profiles;
   if (specs.empty()) return files;
-  const auto view = model.view();
+  const auto& view = model.view;
   std::vector<double> sums(forces::kShellSumStride * model.particles.size(), 0.0);
   std::vector<double> stress(6 * model.particles.size(), 0.0);
   forces::compute_shell_sums(view, u.data(), sums.data());
-  forces::virial_stress(view, u.data(), sums.data(), model.particle_volume(), stress.data());
+  forces::virial_stress(view, u.data(), sums.data(), model.particle_volume, stress.data());
   for (const auto& spec : specs) {
     std::string text = "x,y,z,ux,uy,uz,sxx,syy,szz,syz,sxz,sxy,ply\n";
     char line[512];
@@ -94,9 +93,9 @@ std::vector<std::pair<std::string, std::string>> format_profiles(const app::Mode
   return files;
 }
 
-int write_profiles(const std::filesystem::path& directory, const app::Model& model,
-                   const std::vector<double>& u) {
-  const auto files = format_profiles(model, u);
+int write_profiles(const std::filesystem::path& directory, const std::vector<ProfileSpec>& specs,
+                   const ModelParts& model, const std::vector<double>& u) {
+  const auto files = format_profiles(specs, model, u);
   if (files.empty()) return 0;
   const auto dir = directory / "profiles";
   std::error_code ec;

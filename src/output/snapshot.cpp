@@ -19,7 +19,7 @@ constexpr const char* kFamilyArrays[failure::kNumDamageGroups] = {
     "damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
 }  // namespace
 
-std::vector<double> current_positions(const app::Model& model,
+std::vector<double> current_positions(const ModelParts& model,
                                       std::span<const double> displacement) {
   const auto& x = model.particles.position;
   if (displacement.size() != x.size())
@@ -33,7 +33,7 @@ std::vector<double> current_positions(const app::Model& model,
   return p;
 }
 
-std::vector<double> damage(const app::Model& model) {
+std::vector<double> damage(const ModelParts& model) {
   const auto& bonds = model.bonds;
   const auto n = static_cast<std::ptrdiff_t>(model.particles.size());
   std::vector<double> d(model.particles.size(), 0.0);
@@ -49,12 +49,12 @@ std::vector<double> damage(const app::Model& model) {
   return d;
 }
 
-std::vector<double> damage_by_family(const app::Model& model) {
+std::vector<double> damage_by_family(const ModelParts& model) {
   const auto& bonds = model.bonds;
   const std::size_t np = model.particles.size();
   const auto n = static_cast<std::ptrdiff_t>(np);
   std::vector<double> d(failure::kNumDamageGroups * np, 0.0);
-  const auto angles = app::ply_angles(model);
+  const auto& angles = model.ply_angles;
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -73,7 +73,7 @@ std::vector<double> damage_by_family(const app::Model& model) {
   return d;
 }
 
-std::vector<std::int32_t> broken_bond_lines(const app::Model& model) {
+std::vector<std::int32_t> broken_bond_lines(const ModelParts& model) {
   const auto& bonds = model.bonds;
   std::vector<std::int32_t> lines;
   for (std::size_t i = 0; i < model.particles.size(); ++i)
@@ -85,14 +85,14 @@ std::vector<std::int32_t> broken_bond_lines(const app::Model& model) {
   return lines;
 }
 
-std::vector<double> stress_vtk_order(const app::Model& model, std::span<const double> displacement,
+std::vector<double> stress_vtk_order(const ModelParts& model, std::span<const double> displacement,
                                      const double* shell_sums) {
   const std::size_t np = model.particles.size();
   if (displacement.size() != 3 * np)
     throw std::invalid_argument("stress_vtk_order: displacement has " +
                                 std::to_string(displacement.size()) + " values, expected " +
                                 std::to_string(3 * np));
-  const auto view = model.view();
+  const auto& view = model.view;
   std::vector<double> own_sums;
   if (shell_sums == nullptr) {
     own_sums.resize(forces::kShellSumStride * np);
@@ -100,7 +100,7 @@ std::vector<double> stress_vtk_order(const app::Model& model, std::span<const do
     shell_sums = own_sums.data();
   }
   std::vector<double> s(6 * np);
-  forces::virial_stress(view, displacement.data(), shell_sums, model.particle_volume(), s.data());
+  forces::virial_stress(view, displacement.data(), shell_sums, model.particle_volume, s.data());
   // forces::virial_stress gives Voigt order (xx, yy, zz, yz, xz, xy); VTK wants xx, yy, zz, xy, yz,
   // xz.
   const auto n = static_cast<std::ptrdiff_t>(np);
@@ -127,7 +127,7 @@ std::vector<std::string> snapshot_array_names(const std::vector<std::string>& fi
   return names;
 }
 
-SnapshotStats write_snapshot(const std::filesystem::path& path, const app::Model& model,
+SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts& model,
                              std::span<const double> displacement, double time,
                              const OutputSpec& output, const double* shell_sums) {
   const auto start = std::chrono::steady_clock::now();

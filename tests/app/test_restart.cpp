@@ -22,8 +22,8 @@
 #include "../support/cli.hpp"
 #include "../support/files.hpp"
 #include "lpm/app/model.hpp"
-#include "lpm/output/checkpoint.hpp"
 #include "lpm/config/scene.hpp"
+#include "lpm/output/checkpoint.hpp"
 #include "lpm/output/snapshot.hpp"
 
 namespace fs = std::filesystem;
@@ -319,8 +319,8 @@ nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoi
   pd["ply"] = {{"type", "UInt8"}, {"components", 1}, {"values", model.particles.ply}};
   pd["stress"] = {{"type", "Float64"},
                   {"components", 6},
-                  {"values", lpm::io::stress_vtk_order(model, u, nullptr)}};
-  const auto fam = lpm::io::damage_by_family(model);
+                  {"values", lpm::io::stress_vtk_order(lpm::app::model_parts(model), u, nullptr)}};
+  const auto fam = lpm::io::damage_by_family(lpm::app::model_parts(model));
   const char* names[4] = {"damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
   for (std::size_t g = 0; g < 4; ++g)
     pd[names[g]] = {

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "lpm/app/model.hpp"
-#include "lpm/core/error.hpp"
 #include "lpm/config/scene.hpp"
+#include "lpm/core/error.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace {
@@ -327,7 +327,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // The same grid build_model starts from (make_grid does its own range checks).
     std::vector<lpm::lattice::PlyLayers> layers;
     std::vector<std::string> warnings;
-    const lpm::lattice::Grid grid = lpm::lattice::make_grid(scene, layers, warnings);
+    std::vector<double> ply_thickness;
+    for (const auto& ply : scene.plies) ply_thickness.push_back(ply.thickness);
+    const lpm::lattice::Grid grid = lpm::lattice::make_grid(scene.radius, scene.length, scene.width,
+                                                            ply_thickness, layers, warnings);
     const double sites = static_cast<double>(grid.nx) * grid.ny * grid.nz;
     if (sites > kMaxBuiltSites && sites <= kMustRefuseSites) return 0;
     const lpm::app::Model model = lpm::app::build_model(scene);

@@ -15,11 +15,11 @@
 #include <limits>
 
 #include "lpm/app/simulation.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/output/atomic_file.hpp"
 #include "lpm/output/h5_archive.hpp"
-#include "lpm/config/scene.hpp"
 
 namespace fs = std::filesystem;
 using lpm::app::RunState;
@@ -81,7 +81,7 @@ lpm::app::Model build(const std::string& text, const std::string& name = "coupon
 lpm::io::ModelIdentity identity_of(const lpm::app::Model& m, const std::string& text) {
   std::vector<double> critical;
   if (m.scene.failure.enabled) critical = lpm::app::critical_stretches(m);
-  return lpm::io::identify(m, text, critical);
+  return lpm::io::identify(m.scene, lpm::app::model_parts(m), text, critical);
 }
 
 std::string error_of(const std::function<void()>& f) {
@@ -249,13 +249,14 @@ TEST_CASE("checkpoint: inconsistent bond states and damaged files are refused") 
   const auto model = build(text);
   std::vector<std::uint8_t> bonds(model.bonds.num_bond_ends(), 0);
   bonds[0] = 1;  // one end broken, its mate intact
-  auto msg = error_of([&] { lpm::io::check_bond_states(model, bonds, "x.h5"); });
+  auto msg =
+      error_of([&] { lpm::io::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
   CHECK(msg.find("disagree") != std::string::npos);
   bonds[0] = 7;
-  msg = error_of([&] { lpm::io::check_bond_states(model, bonds, "x.h5"); });
+  msg = error_of([&] { lpm::io::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
   CHECK(msg.find("invalid state") != std::string::npos);
   bonds.pop_back();
-  msg = error_of([&] { lpm::io::check_bond_states(model, bonds, "x.h5"); });
+  msg = error_of([&] { lpm::io::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
   CHECK(msg.find("bond states") != std::string::npos);
 
   // Not a checkpoint: an lpm-dr archive of another kind.
@@ -309,7 +310,7 @@ TEST_CASE(
   lpm::app::Simulation b(b_model, b_options);
   auto c = lpm::io::read_checkpoint(path);
   lpm::io::check_compatible(c, identity_of(b_model, text), path);
-  lpm::io::check_bond_states(b_model, c.bond_state, path);
+  lpm::io::check_bond_states(lpm::app::model_parts(b_model), c.bond_state, path);
   std::copy(c.bond_state.begin(), c.bond_state.end(), b_model.bonds.state.begin());
   b.restore(std::move(c.state));
   b.run();

@@ -87,12 +87,12 @@ TEST_CASE(
     "snapshot: damage, damage by family and broken-bond lines count the particle's own bonds") {
   auto m = lpm::test::model_from(two_ply_scene());
   const std::size_t n = m.particles.size();
-  CHECK(lpm::io::damage(m) == std::vector<double>(n, 0.0));
-  CHECK(lpm::io::broken_bond_lines(m).empty());
+  CHECK(lpm::io::damage(lpm::app::model_parts(m)) == std::vector<double>(n, 0.0));
+  CHECK(lpm::io::broken_bond_lines(lpm::app::model_parts(m)).empty());
   break_some_bonds(m);
-  const auto d = lpm::io::damage(m);
-  const auto fam = lpm::io::damage_by_family(m);
-  const auto lines = lpm::io::broken_bond_lines(m);
+  const auto d = lpm::io::damage(lpm::app::model_parts(m));
+  const auto fam = lpm::io::damage_by_family(lpm::app::model_parts(m));
+  const auto lines = lpm::io::broken_bond_lines(lpm::app::model_parts(m));
   REQUIRE(fam.size() == 4 * n);
   std::size_t broken_pairs = 0;
   bool some_interface = false;
@@ -142,8 +142,8 @@ TEST_CASE(
   const auto view = m.view();
   lpm::forces::compute_shell_sums(view, u.data(), sums.data());
   lpm::forces::virial_stress(view, u.data(), sums.data(), m.particle_volume(), voigt.data());
-  const auto a = lpm::io::stress_vtk_order(m, u, nullptr);
-  const auto b = lpm::io::stress_vtk_order(m, u, sums.data());
+  const auto a = lpm::io::stress_vtk_order(lpm::app::model_parts(m), u, nullptr);
+  const auto b = lpm::io::stress_vtk_order(lpm::app::model_parts(m), u, sums.data());
   CHECK(a == b);
   for (std::size_t i = 0; i < n; ++i) {
     const double* v = &voigt[6 * i];  // xx yy zz yz xz xy
@@ -166,9 +166,10 @@ TEST_CASE("snapshot: after a run the relaxation's shell sums are those of the co
   lpm::app::Simulation sim(m, options);
   std::vector<double> from_relaxation, recomputed;
   sim.on_increment = [&](const lpm::app::Simulation& s, bool) {
-    from_relaxation =
-        lpm::io::stress_vtk_order(m, s.state().displacement, s.relaxation().shell_sums().data());
-    recomputed = lpm::io::stress_vtk_order(m, s.state().displacement, nullptr);
+    from_relaxation = lpm::io::stress_vtk_order(lpm::app::model_parts(m), s.state().displacement,
+                                                s.relaxation().shell_sums().data());
+    recomputed =
+        lpm::io::stress_vtk_order(lpm::app::model_parts(m), s.state().displacement, nullptr);
   };
   sim.run();
   REQUIRE(!recomputed.empty());
@@ -190,7 +191,7 @@ TEST_CASE(
   CHECK(lpm::io::snapshot_array_names(only.fields) ==
         std::vector<std::string>{"displacement", "ply"});
   const auto small = dir.path / "small.vtu";
-  lpm::io::write_snapshot(small, m, u, 2, only);
+  lpm::io::write_snapshot(small, lpm::app::model_parts(m), u, 2, only);
   std::ifstream in(small, std::ios::binary);
   std::string header(4096, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header.size()));
@@ -203,7 +204,7 @@ TEST_CASE(
   all.broken_bond_lines = true;
   const auto file = dir.path / lpm::io::snapshot_file_name(7);
   CHECK(file.filename() == "snapshot_000007.vtu");
-  const auto stats = lpm::io::write_snapshot(file, m, u, 7, all);
+  const auto stats = lpm::io::write_snapshot(file, lpm::app::model_parts(m), u, 7, all);
   CHECK(stats.bytes == fs::file_size(file));
   if (!have_vtk_reader()) {
     MESSAGE("/usr/bin/python3 cannot import vtk (python3-vtk9): independent read-back skipped");
@@ -218,8 +219,10 @@ TEST_CASE(
   expected["points"] = flat(points);
   auto& pd = expected["point_data"];
   pd["displacement"] = {{"type", "Float64"}, {"components", 3}, {"values", flat(u)}};
-  pd["damage"] = {{"type", "Float64"}, {"components", 1}, {"values", flat(lpm::io::damage(m))}};
-  const auto fam = lpm::io::damage_by_family(m);
+  pd["damage"] = {{"type", "Float64"},
+                  {"components", 1},
+                  {"values", flat(lpm::io::damage(lpm::app::model_parts(m)))}};
+  const auto fam = lpm::io::damage_by_family(lpm::app::model_parts(m));
   const char* names[4] = {"damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
   for (int g = 0; g < 4; ++g)
     pd[names[g]] = {
@@ -228,9 +231,10 @@ TEST_CASE(
         {"values", std::vector<double>(fam.begin() + static_cast<std::ptrdiff_t>(g * n),
                                        fam.begin() + static_cast<std::ptrdiff_t>((g + 1) * n))}};
   pd["ply"] = {{"type", "UInt8"}, {"components", 1}, {"values", m.particles.ply}};
-  pd["stress"] = {{"type", "Float64"},
-                  {"components", 6},
-                  {"values", flat(lpm::io::stress_vtk_order(m, u, nullptr))}};
-  expected["lines"] = lpm::io::broken_bond_lines(m);
+  pd["stress"] = {
+      {"type", "Float64"},
+      {"components", 6},
+      {"values", flat(lpm::io::stress_vtk_order(lpm::app::model_parts(m), u, nullptr))}};
+  expected["lines"] = lpm::io::broken_bond_lines(lpm::app::model_parts(m));
   CHECK(run_reader(file, expected) == 0);
 }

@@ -4,13 +4,14 @@
 #include <vector>
 
 #include "lpm/bonds/bond_table.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/config/scene.hpp"
 #include "lpm/lattice/lattice.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
+#include "lpm/output/model_parts.hpp"
 
 namespace lpm::app {
 
@@ -59,6 +60,9 @@ failure::FailureInputs failure_inputs(const Model& model);
 std::vector<double> critical_stretches(const Model& model);
 /// Ply angle (degrees) per ply, for failure::damage_group.
 std::vector<double> ply_angles(const Model& model);
+/// The model's parts in the form the writers take (output/model_parts.hpp): references into
+/// `model`, valid while it lives.
+io::ModelParts model_parts(const Model& model);
 
 /// Human-readable summary for --validate and the start of a run.
 std::string describe_model(const Model& model);

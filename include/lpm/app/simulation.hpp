@@ -11,7 +11,7 @@
 #include "lpm/app/model.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/output/history.hpp"
-#include "lpm/output/record.hpp"
+#include "lpm/output/run_state.hpp"
 #include "lpm/solver/relaxation.hpp"
 
 namespace lpm::app {
@@ -23,44 +23,8 @@ struct RunOptions {
   const std::atomic<int>* stop_signal = nullptr;  // set asynchronously by SIGINT/SIGTERM
 };
 
-/// Everything that evolves during a run (besides the bond states, which live in the model).
-/// A checkpoint stores exactly this, taken between increments, so a resumed run repeats the
-/// same arithmetic as an uninterrupted one.
-struct RunState {
-  int increment = 1;         // next increment to work on (1-based)
-  double lambda = 0;         // last converged load factor
-  double lambda_before = 0;  // the converged load factor before it (for extrapolation)
-  int cut_level = 0;         // current sub-step = one increment / 2^cut_level
-  double external_work = 0;
-  double released_energy = 0;
-  std::int64_t total_iterations = 0;
-  double wall_offset = 0;  // wall time spent before a restart
-  bool finished = false;   // stopped by the load-drop criterion
-  std::vector<double> displacement, displacement_before;
-  std::vector<io::HistoryRow> history;
-
-  /// The one list of the fields (output/record.hpp): checkpoint datasets state/<name> (scalars and
-  /// per-DOF arrays) and <name>/ (the history rows, io::HistoryRow's list), the copies of
-  /// Simulation::advance and of the executable's last good state.
-  template <class F>
-  static constexpr void for_each_field(F&& f) {
-    using S = RunState;
-    f(io::Field<S, int>{"increment", &S::increment});
-    f(io::Field<S, double>{"lambda", &S::lambda});
-    f(io::Field<S, double>{"lambda_before", &S::lambda_before});
-    f(io::Field<S, int>{"cut_level", &S::cut_level});
-    f(io::Field<S, double>{"external_work", &S::external_work});
-    f(io::Field<S, double>{"released_energy", &S::released_energy});
-    f(io::Field<S, std::int64_t>{"total_iterations", &S::total_iterations});
-    f(io::Field<S, double>{"wall_seconds", &S::wall_offset});  // written as the wall time so far
-    f(io::Field<S, bool>{"finished", &S::finished});
-    f(io::Field<S, std::vector<double>>{"displacement", &S::displacement});
-    f(io::Field<S, std::vector<double>>{"displacement_before", &S::displacement_before});
-    f(io::Field<S, std::vector<io::HistoryRow>>{"history", &S::history});
-  }
-};
-static_assert(io::field_count<RunState>() == io::aggregate_arity<RunState>(),
-              "every RunState member must be listed in RunState::for_each_field");
+/// The run state is the record a checkpoint stores (output/run_state.hpp); the driver owns one.
+using io::RunState;
 
 /// Copy every field of `from` into `to` but the history rows (the callers keep those
 /// incrementally); the per-DOF arrays only with `arrays` (otherwise `to`'s are released).

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "lpm/bonds/directions.hpp"
-#include "lpm/config/scene.hpp"
+#include "lpm/config/specs.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace lpm::bonds {
@@ -51,8 +51,8 @@ void apply_surface_correction(BondTable& bonds, const lattice::Grid& grid,
 /// Number of bonds (pairs) a notch removes, for the summary.
 std::size_t count_pairs(const BondTable& bonds);
 
-/// Per-ply constants by direction: k[ply * 18 + d], T[ply * 18 + d] (docs/theory.md §5: each bond end
-/// uses its own particle's ply). Rest length per shell.
+/// Per-ply constants by direction: k[ply * 18 + d], T[ply * 18 + d] (docs/theory.md §5: each bond
+/// end uses its own particle's ply). Rest length per shell.
 struct BondConstants {
   int num_plies = 0;
   std::vector<double> k, T;

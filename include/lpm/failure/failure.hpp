@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "lpm/bonds/bond_table.hpp"
+#include "lpm/config/specs.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/config/scene.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/material/spring_constants.hpp"
 
@@ -52,9 +52,9 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
                                        const std::vector<std::uint8_t>& no_fail,
                                        const FailureInputs& inputs);
 
-/// Throws InputError if failure is enabled but a ply (or the interface, for a laminate with more
-/// than one ply when no ply criterion applies) has no criterion.
-void check_failure_data(const io::Scene& scene);
+/// For a run with failure enabled: throws InputError, naming the material and the ply, if a ply's
+/// material has no failure criterion.
+void check_failure_data(const FailureInputs& inputs);
 
 /// Particles no longer connected (through intact bonds) to any particle with a prescribed
 /// displacement: loose fragments and single detached particles (1 = detached). The solver freezes

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "lpm/config/scene.hpp"
+#include "lpm/config/specs.hpp"
 
 namespace lpm::lattice {
 
@@ -26,10 +26,11 @@ struct PlyLayers {
 /// Whole number of spacings in `extent`, or InputError naming `what`.
 int whole_spacings(double extent, double spacing, const std::string& what);
 
-/// The grid for a scene, with one PlyLayers per ply. Throws InputError when a dimension or ply
-/// thickness is not a whole number of particle spacings.
-Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
-               std::vector<std::string>& warnings);
+/// The grid of a specimen `length` × `width` with particle radius `radius`, plies of the given
+/// thicknesses stacked bottom to top, with one PlyLayers per ply. Throws InputError (naming the
+/// config field) when a dimension or ply thickness is not a whole number of particle spacings.
+Grid make_grid(double radius, double length, double width, const std::vector<double>& ply_thickness,
+               std::vector<PlyLayers>& plies, std::vector<std::string>& warnings);
 
 struct ParticleStore {
   std::size_t num_owned = 0;

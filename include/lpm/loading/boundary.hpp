@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "lpm/config/scene.hpp"
+#include "lpm/config/specs.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace lpm::loading {

@@ -1,6 +1,6 @@
 #pragma once
 // Run checkpoints (docs/cli.md: checkpoint.h5, --restart). A checkpoint holds everything a resumed
-// run needs to repeat the arithmetic of an uninterrupted one — app::RunState (every field, all
+// run needs to repeat the arithmetic of an uninterrupted one — RunState (every field, all
 // history rows) and the bond states — plus the identity of the model it belongs to, so a
 // checkpoint of another scene or of an edited model is refused with a message saying which.
 //
@@ -18,7 +18,7 @@
 //   kind = "lpm-dr run checkpoint", layout_version
 //   identity/  version, title, config, scene_json, scene_hash, model_fingerprint,
 //              critical_hash, particles, bond_ends, increments, groups ('\n'-joined names)
-//   state/     one dataset per scalar or per-DOF field of app::RunState::for_each_field, in its
+//   state/     one dataset per scalar or per-DOF field of RunState::for_each_field, in its
 //              order (increment, lambda, lambda_before, cut_level, external_work,
 //              released_energy, total_iterations, wall_seconds, finished, displacement,
 //              displacement_before): integers and flags int64 scalars, doubles float64 scalars,
@@ -27,16 +27,17 @@
 //   history/   rows, then one array per io::HistoryRow::for_each_field entry (int64 or float64,
 //              rows × values per row: group_values 6·groups, broken_by_group 4)
 //   vtk/       times, files: the .pvd entries written up to this state
-// Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 1): bump
-// kCheckpointLayoutVersion with it, and refuse or convert the older layout in read_checkpoint.
+// Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 1):
+// bump kCheckpointLayoutVersion with it, and refuse or convert the older layout in read_checkpoint.
 #include <cstdint>
 #include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
 
-#include "lpm/app/model.hpp"
-#include "lpm/app/simulation.hpp"
+#include "lpm/config/scene.hpp"
+#include "lpm/output/model_parts.hpp"
+#include "lpm/output/run_state.hpp"
 #include "lpm/output/vtk.hpp"
 
 namespace lpm::io {
@@ -61,18 +62,18 @@ std::string model_defining_json(const std::string& config_text, const std::strin
 
 /// XXH64 fingerprint of the built model (everything that defines the arithmetic of a run apart
 /// from the bond states and the critical stretches).
-std::uint64_t model_fingerprint(const app::Model& model);
+std::uint64_t model_fingerprint(const ModelParts& model);
 
 /// XXH64 of the critical stretches (0 for an empty vector).
 std::uint64_t critical_hash(const std::vector<double>& critical);
 
-/// Identity of `model`, built from `config_text` (the config file's contents).
-ModelIdentity identify(const app::Model& model, const std::string& config_text,
+/// Identity of `model`, built from `scene` and `config_text` (the config file's contents).
+ModelIdentity identify(const Scene& scene, const ModelParts& model, const std::string& config_text,
                        const std::vector<double>& critical);
 
 struct Checkpoint {
   ModelIdentity identity;
-  app::RunState state;  // state.wall_offset = wall seconds spent up to the checkpoint
+  RunState state;  // state.wall_offset = wall seconds spent up to the checkpoint
   std::vector<std::uint8_t> bond_state;
   std::vector<VtkSeries::Entry> vtk_entries;
 };
@@ -86,7 +87,7 @@ struct CheckpointStats {
 /// moment leaves the previous checkpoint intact. `wall_seconds` replaces state.wall_offset.
 /// RunError if the file cannot be written.
 CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelIdentity& identity,
-                                 const app::RunState& state, double wall_seconds,
+                                 const RunState& state, double wall_seconds,
                                  std::span<const std::uint8_t> bond_state,
                                  const std::vector<VtkSeries::Entry>& vtk_entries);
 
@@ -102,7 +103,7 @@ void check_compatible(const Checkpoint& checkpoint, const ModelIdentity& current
                       const std::filesystem::path& path);
 
 /// Bond states must agree at both ends and be intact/broken; InputError otherwise.
-void check_bond_states(const app::Model& model, std::span<const std::uint8_t> bond_state,
+void check_bond_states(const ModelParts& model, std::span<const std::uint8_t> bond_state,
                        const std::filesystem::path& path);
 
 }  // namespace lpm::io

@@ -1,15 +1,15 @@
 #pragma once
-// Records declared once: a record type (io::HistoryRow, app::RunState) lists its fields in one
+// Records declared once: a record type (io::HistoryRow, io::RunState) lists its fields in one
 // static member function template,
 //
 //   template <class F> static constexpr void for_each_field(F&& f);
 //
 // that calls `f(io::Field<Record, T>{...})` once per data member, in declaration order. That list
 // drives every place that handles the fields one by one: the history.csv columns
-// (output/history.cpp), the checkpoint's datasets on write and read (output/checkpoint.cpp) and the copies
-// of a run state (app/simulation.cpp, the executable's last good state). Each of those visitors
-// ends in a static_assert, so a field of a type it does not know is a compile error, never a
-// silently skipped field.
+// (output/history.cpp), the checkpoint's datasets on write and read (output/checkpoint.cpp) and the
+// copies of a run state (app/simulation.cpp, the executable's last good state). Each of those
+// visitors ends in a static_assert, so a field of a type it does not know is a compile error, never
+// a silently skipped field.
 //
 // A data member that is not in the list is a compile error too: next to each record,
 //   static_assert(io::field_count<Record>() == io::aggregate_arity<Record>());

@@ -1,8 +1,9 @@
 #pragma once
 // Particle snapshots of a run state for ParaView (docs/cli.md "Output directory", vtk/): the point
-// data a user asked for in output.fields, computed from the model and a displacement field, and
-// written with write_vtu. Every field is a pure function of (model incl. bond states,
-// displacement), so a resumed run writes the same bytes as an uninterrupted one.
+// data a user asked for in output.fields, computed from the model's parts (output/model_parts.hpp)
+// and a displacement field, and written with write_vtu. Every field is a pure function of (model
+// incl. bond states, displacement), so a resumed run writes the same bytes as an uninterrupted
+// one.
 //
 // Point data (only the fields listed in output.fields are computed):
 //   displacement      Float64 ×3
@@ -22,27 +23,28 @@
 #include <string>
 #include <vector>
 
-#include "lpm/app/model.hpp"
+#include "lpm/config/specs.hpp"
+#include "lpm/output/model_parts.hpp"
 #include "lpm/output/vtk.hpp"
 
 namespace lpm::io {
 
 /// Current positions: reference position + displacement, 3 per particle.
-std::vector<double> current_positions(const app::Model& model,
+std::vector<double> current_positions(const ModelParts& model,
                                       std::span<const double> displacement);
 
 /// Broken fraction of each particle's bond ends.
-std::vector<double> damage(const app::Model& model);
+std::vector<double> damage(const ModelParts& model);
 
 /// Broken fraction per damage group, group-major: result[g * num_particles + i].
-std::vector<double> damage_by_family(const app::Model& model);
+std::vector<double> damage_by_family(const ModelParts& model);
 
 /// Broken bonds as point index pairs (i < j), in particle order.
-std::vector<std::int32_t> broken_bond_lines(const app::Model& model);
+std::vector<std::int32_t> broken_bond_lines(const ModelParts& model);
 
 /// Bond-virial stress, 6 per particle in VTK's order (xx, yy, zz, xy, yz, xz). `shell_sums`
 /// (forces::kShellSumStride per particle) must belong to `displacement`; nullptr computes them.
-std::vector<double> stress_vtk_order(const app::Model& model, std::span<const double> displacement,
+std::vector<double> stress_vtk_order(const ModelParts& model, std::span<const double> displacement,
                                      const double* shell_sums);
 
 /// Names of the point-data arrays write_snapshot writes for `fields`, in order.
@@ -56,7 +58,7 @@ struct SnapshotStats {
 /// Compute the fields in `output.fields` (plus broken-bond lines if output.broken_bond_lines)
 /// and write them to `path` atomically; `time` becomes the FieldData TimeValue. `shell_sums` as
 /// for stress_vtk_order (only used when "stress" is asked for).
-SnapshotStats write_snapshot(const std::filesystem::path& path, const app::Model& model,
+SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts& model,
                              std::span<const double> displacement, double time,
                              const OutputSpec& output, const double* shell_sums = nullptr);
 
