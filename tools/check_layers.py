@@ -6,7 +6,9 @@ Usage: tools/check_layers.py [REPO]          exit 0 if every upward edge is in K
                                              number of includes), top layer first
 
 An upward edge not in KNOWN fails (a new violation). So does an edge in KNOWN that no longer
-exists: remove it from the list, so that the list only ever shrinks.
+exists: remove it from the list, so that the list only ever shrinks. Also fails: a concern
+outside SCENE_READERS that includes the whole scene (config/scene.hpp) instead of its parts
+(config/specs.hpp).
 """
 import pathlib
 import re
@@ -27,6 +29,10 @@ LAYERS = [
 # Upward edges that exist today. None: the list only ever shrinks, and it is empty.
 KNOWN = set()
 
+# The only concerns that may include the whole scene; the layers below take its parts.
+SCENE_READERS = {"config", "output", "app"}
+SCENE_HEADER = "lpm/config/scene.hpp"
+
 INCLUDE = re.compile(r'#include\s+"lpm/([a-z_]+)/')
 
 
@@ -38,6 +44,7 @@ def main():
     level = {c: i for i, layer in enumerate(LAYERS) for c in layer}
     edges = {}
     counts = {}
+    scene_includes = []
     for root in ("src", "include/lpm"):
         for path in sorted((repo / root).rglob("*.[ch]pp")):
             concern = path.relative_to(repo / root).parts[0]
@@ -52,6 +59,8 @@ def main():
                 if target not in level:
                     print(f"check_layers: {path}:{line_no}: unknown concern '{target}'")
                     return 1
+                if SCENE_HEADER in line and concern not in SCENE_READERS:
+                    scene_includes.append(f"{path}:{line_no}")
                 if target != concern:
                     counts[(concern, target)] = counts.get((concern, target), 0) + 1
                 if level[target] > level[concern]:
@@ -69,7 +78,12 @@ def main():
     for edge in sorted(KNOWN - set(edges)):
         failed = True
         print(f"check_layers: {edge[0]} -> {edge[1]} is gone: remove it from KNOWN")
-    print(f"check_layers: {len(edges)} known upward edge(s), " + ("FAILED" if failed else "ok"))
+    if scene_includes:
+        failed = True
+        print("check_layers: the whole scene included below output (take config/specs.hpp's "
+              "parts instead): " + ", ".join(scene_includes))
+    print(f"check_layers: {len(edges)} upward edge(s), {len(KNOWN)} known, "
+          + ("FAILED" if failed else "ok"))
     return 1 if failed else 0
 
 
