@@ -94,7 +94,7 @@ std::string megabytes(std::uintmax_t bytes) {
 // Checkpoints and VTK snapshots of a run (docs/cli.md: vtk/, checkpoint.h5; --restart).
 class RunOutput {
  public:
-  RunOutput(const lpm::app::Model& model, lpm::output::ModelIdentity identity,
+  RunOutput(const lpm::app::Model& model, lpm::io::ModelIdentity identity,
             std::filesystem::path directory, bool keep_checkpoints, bool quiet)
       : model_(model),
         identity_(std::move(identity)),
@@ -116,9 +116,9 @@ class RunOutput {
   }
 
   /// After a restart: the .pvd lists the snapshots written up to the checkpoint (those present).
-  void restore_series(const std::vector<lpm::output::VtkSeries::Entry>& entries) {
+  void restore_series(const std::vector<lpm::io::VtkSeries::Entry>& entries) {
     if (model_.scene.output.vtk_every <= 0 && entries.empty()) return;
-    std::vector<lpm::output::VtkSeries::Entry> present;
+    std::vector<lpm::io::VtkSeries::Entry> present;
     for (const auto& e : entries) {
       std::error_code ec;
       if (std::filesystem::exists(series_.path().parent_path() / e.second, ec))
@@ -208,10 +208,10 @@ class RunOutput {
 
  private:
   void snapshot(const lpm::app::Simulation& sim, int done, const double* shell_sums) {
-    const auto name = lpm::output::snapshot_file_name(done);
-    const auto stats = lpm::output::write_snapshot(
-        series_.path().parent_path() / name, lpm::app::model_parts(model_),
-        sim.state().displacement, done, model_.scene.output, shell_sums);
+    const auto name = lpm::io::snapshot_file_name(done);
+    const auto stats =
+        lpm::io::write_snapshot(series_.path().parent_path() / name, lpm::app::model_parts(model_),
+                                sim.state().displacement, done, model_.scene.output, shell_sums);
     series_.add(done, name);
     ++snapshots_;
     snapshot_bytes_ += stats.bytes;
@@ -222,8 +222,8 @@ class RunOutput {
   // always the state after whole increments).
   void checkpoint(const lpm::app::RunState& state, double wall,
                   const std::vector<std::uint8_t>& bonds, bool keep = false) {
-    const auto stats = lpm::output::write_checkpoint(checkpoint_path_, identity_, state, wall,
-                                                     bonds, series_.entries());
+    const auto stats = lpm::io::write_checkpoint(checkpoint_path_, identity_, state, wall, bonds,
+                                                 series_.entries());
     ++checkpoints_;
     checkpoint_bytes_ += stats.bytes;
     checkpoint_seconds_ += stats.seconds;
@@ -261,9 +261,9 @@ class RunOutput {
   }
 
   const lpm::app::Model& model_;
-  lpm::output::ModelIdentity identity_;
+  lpm::io::ModelIdentity identity_;
   std::filesystem::path directory_, checkpoint_path_;
-  lpm::output::VtkSeries series_;
+  lpm::io::VtkSeries series_;
   bool keep_, quiet_;
   lpm::app::RunState good_;
   std::vector<std::uint8_t> good_bonds_;
@@ -275,13 +275,12 @@ class RunOutput {
 };
 
 // Read a checkpoint for --restart and check it against the model; InputError (exit 2) otherwise.
-lpm::output::Checkpoint load_restart(const std::filesystem::path& path,
-                                     const lpm::app::Model& model,
-                                     const lpm::output::ModelIdentity& identity) {
+lpm::io::Checkpoint load_restart(const std::filesystem::path& path, const lpm::app::Model& model,
+                                 const lpm::io::ModelIdentity& identity) {
   try {
-    auto c = lpm::output::read_checkpoint(path);  // missing, truncated, corrupted, not a checkpoint
-    lpm::output::check_compatible(c, identity, path);  // foreign scene, edited model, other version
-    lpm::output::check_bond_states(lpm::app::model_parts(model), c.bond_state, path);
+    auto c = lpm::io::read_checkpoint(path);  // missing, truncated, corrupted, not a checkpoint
+    lpm::io::check_compatible(c, identity, path);  // foreign scene, edited model, other version
+    lpm::io::check_bond_states(lpm::app::model_parts(model), c.bond_state, path);
     return c;
   } catch (const lpm::InputError& e) {
     throw lpm::InputError(std::string("--restart: ") + e.what());
@@ -332,7 +331,7 @@ int run(int argc, char** argv) {
   omp_set_num_threads(threads);
 
   const std::string config = args["config"].as<std::string>();
-  const auto scene = lpm::config::load_scene(config);
+  const auto scene = lpm::io::load_scene(config);
   auto model = [&] {
     try {
       return lpm::app::build_model(scene);
@@ -356,7 +355,7 @@ int run(int argc, char** argv) {
           scene.failure.enabled ? lpm::app::critical_stretches(model) : std::vector<double>{};
       const auto checkpoint = load_restart(
           path, model,
-          lpm::output::identify(scene, lpm::app::model_parts(model), read_text(config), critical));
+          lpm::io::identify(scene, lpm::app::model_parts(model), read_text(config), critical));
       std::cout << "ok: checkpoint " << path.string() << " belongs to this scene ("
                 << checkpoint.state.increment - 1 << " of " << scene.increments
                 << " increments done, load factor " << checkpoint.state.lambda << ", "
@@ -365,7 +364,7 @@ int run(int argc, char** argv) {
     std::cout << "ok: the scene is valid\n";
     return 0;
   }
-  lpm::output::ensure_writable_directory(output_directory, output_what);  // before any work
+  lpm::io::ensure_writable_directory(output_directory, output_what);  // before any work
   if (!quiet)
     for (const auto& w : model.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -381,7 +380,7 @@ int run(int argc, char** argv) {
   const auto critical =
       scene.failure.enabled ? lpm::app::critical_stretches(model) : std::vector<double>{};
   const auto identity =
-      lpm::output::identify(scene, lpm::app::model_parts(model), read_text(config), critical);
+      lpm::io::identify(scene, lpm::app::model_parts(model), read_text(config), critical);
   RunOutput output(model, identity, output_directory, args.count("keep-checkpoints") > 0, quiet);
   if (args.count("restart")) {
     const std::filesystem::path path = args["restart"].as<std::string>();
@@ -413,8 +412,8 @@ int run(int argc, char** argv) {
   } else {
     output.at_end(simulation);
     if (const int n =
-            lpm::output::write_profiles(output_directory, scene.output.profiles,
-                                        lpm::app::model_parts(model), simulation.displacement());
+            lpm::io::write_profiles(output_directory, scene.output.profiles,
+                                    lpm::app::model_parts(model), simulation.displacement());
         n > 0 && !quiet)
       std::cerr << "profiles: " << n << " file(s) in " << (output_directory / "profiles").string()
                 << "\n";

@@ -34,23 +34,22 @@ std::string describe_solver(const Model& model) {
   const auto& s = model.scene.solver;
   const auto method = solver_method(s.method);
   std::ostringstream out;
-  out << "solver: " << config::solver_method_name(s.method);
+  out << "solver: " << io::solver_method_name(s.method);
   if (method != solver::Method::newton_factor) {
-    out << (s.method == config::SolverMethod::automatic
-                ? " -> adr (this build has no sparse factor)"
-                : "")
+    out << (s.method == io::SolverMethod::automatic ? " -> adr (this build has no sparse factor)"
+                                                    : "")
         << "\n";
     return out.str();
   }
-  const auto stencil = s.factor_stencil == config::FactorStencil::local ? solver::Stencil::local
-                                                                        : solver::Stencil::tangent;
+  const auto stencil = s.factor_stencil == io::FactorStencil::local ? solver::Stencil::local
+                                                                    : solver::Stencil::tangent;
   solver::SparseCholesky factor;
   const auto est = factor.analyze(solver::stiffness_pattern(model.view(), stencil));
   const double available = static_cast<double>(core::available_memory_bytes());
   const double limit = available > 0 ? 0.5 * available : 0;
   const bool fits = limit == 0 || est.factor_bytes <= limit;
   out.precision(3);
-  out << (s.method == config::SolverMethod::automatic ? " -> newton-factor" : "") << ": factor of "
+  out << (s.method == io::SolverMethod::automatic ? " -> newton-factor" : "") << ": factor of "
       << est.dofs << " DOFs (" << est.ordering << " ordering) " << est.factor_bytes / 1e6
       << " MB = "
       << est.factor_bytes / std::max(1.0, static_cast<double>(model.particles.size())) / 1e3
@@ -62,15 +61,15 @@ std::string describe_solver(const Model& model) {
   return out.str();
 }
 
-solver::Method solver_method(config::SolverMethod method) {
+solver::Method solver_method(io::SolverMethod method) {
   switch (method) {
-    case config::SolverMethod::adr:
+    case io::SolverMethod::adr:
       return solver::Method::adr;
-    case config::SolverMethod::newton_pcg:
+    case io::SolverMethod::newton_pcg:
       return solver::Method::newton_pcg;
-    case config::SolverMethod::newton_factor:
+    case io::SolverMethod::newton_factor:
       return solver::Method::newton_factor;
-    case config::SolverMethod::automatic:
+    case io::SolverMethod::automatic:
       // The factor method refuses itself (and ADR runs) when the build has no sparse factor or
       // the factor would not fit in half the available memory.
       return solver::sparse_factor_available() ? solver::Method::newton_factor
@@ -90,10 +89,10 @@ void copy_run_state(const RunState& from, RunState& to, bool arrays) {
         target = from.*field.member;  // into the existing buffer
       else
         T().swap(target);
-    } else if constexpr (std::is_same_v<T, std::vector<output::HistoryRow>>) {
+    } else if constexpr (std::is_same_v<T, std::vector<io::HistoryRow>>) {
       // history rows: kept by the callers (only ever appended, or truncated by an undo)
     } else {
-      static_assert(output::kUnhandledFieldType<T>, "copy_run_state: unknown field type");
+      static_assert(io::kUnhandledFieldType<T>, "copy_run_state: unknown field type");
     }
   });
 }
@@ -118,7 +117,7 @@ Simulation::Simulation(Model& model, RunOptions options)
   copy_run_state(state_, saved_state_, /*arrays=*/true);
   for (const auto& g : model.boundary.groups) group_names_.push_back(g.name);
   // The loaded group: the first one with the largest non-zero prescription (displacement first).
-  for (auto kind : {config::Prescription::displacement, config::Prescription::force}) {
+  for (auto kind : {io::Prescription::displacement, io::Prescription::force}) {
     double best = 0;
     for (std::size_t g = 0; g < model.boundary.groups.size() && loaded_group_ < 0; ++g) {
       const auto& group = model.boundary.groups[g];
@@ -155,14 +154,14 @@ double Simulation::elapsed() const {
          std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
-double Simulation::loaded_force(const output::HistoryRow& row) const {
+double Simulation::loaded_force(const io::HistoryRow& row) const {
   if (loaded_group_ < 0) return 0.0;
   return row.force(static_cast<std::size_t>(loaded_group_), loaded_axis_);
 }
 
-output::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations,
-                                       double residual, std::int64_t broken_now) {
-  output::HistoryRow row;
+io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations,
+                                   double residual, std::int64_t broken_now) {
+  io::HistoryRow row;
   row.increment = increment;
   row.load_factor = load_factor;
   const auto& u = state_.displacement;
@@ -185,13 +184,13 @@ output::HistoryRow Simulation::measure(int increment, double load_factor, std::i
         mean[a] = weighted / g.value[a];
       }
       switch (g.prescription[a]) {
-        case config::Prescription::displacement:
+        case io::Prescription::displacement:
           force[a] = -force[a];
           break;  // reaction of the support
-        case config::Prescription::force:
+        case io::Prescription::force:
           force[a] = load_factor * g.value[a];
           break;
-        case config::Prescription::none:
+        case io::Prescription::none:
           break;  // force the rest of the body exerts on the group
       }
     }
@@ -218,13 +217,13 @@ output::HistoryRow Simulation::measure(int increment, double load_factor, std::i
   // displacement group moves alike; for force groups the force is spread evenly).
   {
     // The unloaded state (zero displacement and force) precedes the first row.
-    output::HistoryRow unloaded;
+    io::HistoryRow unloaded;
     unloaded.group_values.assign(row.group_values.size(), 0.0);
     const auto& prev = state_.history.empty() ? unloaded : state_.history.back();
     for (std::size_t g = 0; g < model_.boundary.groups.size(); ++g) {
       const auto& group = model_.boundary.groups[g];
       for (int a = 0; a < 3; ++a) {
-        if (group.prescription[a] == config::Prescription::none) continue;
+        if (group.prescription[a] == io::Prescription::none) continue;
         state_.external_work += 0.5 * (row.force(g, a) + prev.force(g, a)) *
                                 (row.displacement(g, a) - prev.displacement(g, a));
       }
@@ -238,9 +237,9 @@ output::HistoryRow Simulation::measure(int increment, double load_factor, std::i
 }
 
 void Simulation::write_history() const {
-  std::string text = output::history_header(group_names_);
-  for (const auto& row : state_.history) text += output::history_line(row);
-  output::write_file_atomically(options_.output_directory / "history.csv", text);
+  std::string text = io::history_header(group_names_);
+  for (const auto& row : state_.history) text += io::history_line(row);
+  io::write_file_atomically(options_.output_directory / "history.csv", text);
 }
 
 void Simulation::write_summary(const RunSummary& s) const {
@@ -248,7 +247,7 @@ void Simulation::write_summary(const RunSummary& s) const {
   j["title"] = model_.scene.title;
   j["config"] = model_.scene.source.string();
   j["version"] = LPM_VERSION;
-  j["units"] = config::units_name(model_.scene.units);
+  j["units"] = io::units_name(model_.scene.units);
   j["particles"] = model_.particles.size();
   j["bonds"] = model_.bonds.num_bond_ends() / 2;
   j["threads"] = options_.threads;
@@ -271,10 +270,10 @@ void Simulation::write_summary(const RunSummary& s) const {
     j["released_energy"] = last.released_energy;
     j["final_strain_energy"] = last.strain_energy;
     for (std::size_t k = 0; k < last.broken_by_group.size(); ++k)  // the history.csv names
-      j[std::string(output::kBrokenByGroupColumns[k])] = last.broken_by_group[k];
+      j[std::string(io::kBrokenByGroupColumns[k])] = last.broken_by_group[k];
   }
   j["completed"] = s.stopped_by_signal == 0;
-  output::write_file_atomically(options_.output_directory / "summary.json", j.dump(2) + "\n");
+  io::write_file_atomically(options_.output_directory / "summary.json", j.dump(2) + "\n");
 }
 
 void Simulation::progress_line(double load_factor, std::int64_t iterations, double residual,
@@ -323,7 +322,7 @@ std::function<bool(const std::vector<double>&)> Simulation::post_peak_exit(
   const double frac = model_.scene.failure.stop_at_load_fraction;
   if (frac <= 0 || loaded_group_ < 0) return {};
   const auto& group = model_.boundary.groups[static_cast<std::size_t>(loaded_group_)];
-  if (group.prescription[loaded_axis_] != config::Prescription::displacement) return {};
+  if (group.prescription[loaded_axis_] != io::Prescription::displacement) return {};
   const double peak = peak_since(history_mark);
   if (peak <= 0) return {};
   // "Clearly below": under half the stop level at a residual of 1e-3 (kEarlyExitTolerance).
@@ -489,7 +488,7 @@ Simulation::Outcome Simulation::advance(double lambda_target,
 
 RunSummary Simulation::run() {
   start_ = std::chrono::steady_clock::now();
-  output::ensure_writable_directory(options_.output_directory, "output.directory");
+  io::ensure_writable_directory(options_.output_directory, "output.directory");
   const auto& scene = model_.scene;
   solver::RelaxationSettings settings;
   settings.tolerance = scene.solver.tolerance;
@@ -497,7 +496,7 @@ RunSummary Simulation::run() {
   settings.stop = options_.stop_signal;
   settings.early_exit_tolerance = 1e-3;
   settings.method = solver_method(scene.solver.method);
-  settings.factor.stencil = scene.solver.factor_stencil == config::FactorStencil::local
+  settings.factor.stencil = scene.solver.factor_stencil == io::FactorStencil::local
                                 ? solver::Stencil::local
                                 : solver::Stencil::tangent;
 

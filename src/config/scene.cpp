@@ -9,7 +9,7 @@
 #include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 
-namespace lpm::config {
+namespace lpm::io {
 
 using nlohmann::json;
 
@@ -711,4 +711,4 @@ Scene load_scene(const std::filesystem::path& config_path) {
   return parse_scene(text.str(), config_path);
 }
 
-}  // namespace lpm::config
+}  // namespace lpm::io

@@ -55,10 +55,10 @@ double energy_stretch(const material::SpringConstants& s, int normal_axis, doubl
 }
 
 /// Critical stretch of `family` in a ply (material frame) under criterion c.
-double ply_stretch(const config::FailureCriterion& c, const PlyFailure& ply,
-                   const config::MaterialSpec& mat, Family family, double radius) {
+double ply_stretch(const io::FailureCriterion& c, const PlyFailure& ply,
+                   const io::MaterialSpec& mat, Family family, double radius) {
   const auto& e = mat.constants;
-  using K = config::FailureCriterion::Kind;
+  using K = io::FailureCriterion::Kind;
   switch (c.kind) {
     case K::none:
       return 0.0;
@@ -116,7 +116,7 @@ double ply_stretch(const config::FailureCriterion& c, const PlyFailure& ply,
 }
 
 /// Interface bond (joins two plies): normal (±z) bonds open in mode I, inclined bonds in shear.
-double interface_stretch(const config::FailureCriterion& c, const FailureInputs& in,
+double interface_stretch(const io::FailureCriterion& c, const FailureInputs& in,
                          const std::vector<std::uint8_t>& particle_ply, std::size_t i,
                          std::size_t j, int d) {
   const bool normal = kDirections[d].dx == 0 && kDirections[d].dy == 0;
@@ -124,7 +124,7 @@ double interface_stretch(const config::FailureCriterion& c, const FailureInputs&
   const auto& pj = in.plies[particle_ply[j]];
   const auto& ei = pi.material->constants;
   const auto& ej = pj.material->constants;
-  using K = config::FailureCriterion::Kind;
+  using K = io::FailureCriterion::Kind;
   switch (c.kind) {
     case K::strength: {
       if (normal) return c.Zt / (0.5 * (ei.E3 + ej.E3));
@@ -169,7 +169,7 @@ double hashed_normal(std::uint64_t seed, std::uint64_t key) {
 void check_failure_data(const FailureInputs& in) {
   for (std::size_t p = 0; p < in.plies.size(); ++p) {
     const auto& mat = *in.plies[p].material;
-    if (mat.failure.kind == config::FailureCriterion::Kind::none) {
+    if (mat.failure.kind == io::FailureCriterion::Kind::none) {
       throw InputError("materials.\"" + mat.name +
                        "\".failure: failure is enabled but this material (laminate.plies[" +
                        std::to_string(p) +
@@ -183,7 +183,7 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
                                        const std::vector<std::uint8_t>& no_fail,
                                        const FailureInputs& in) {
   std::vector<double> crit(bonds.num_bond_ends(), 0.0);
-  const bool interface_given = in.interface.kind != config::FailureCriterion::Kind::none;
+  const bool interface_given = in.interface.kind != io::FailureCriterion::Kind::none;
   // Per ply and direction, the ply's own value (a small table: no per-bond criterion logic).
   std::vector<double> table(in.plies.size() * bonds::kNumDirections);
   for (std::size_t p = 0; p < in.plies.size(); ++p) {

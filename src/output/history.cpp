@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <type_traits>
 
-namespace lpm::output {
+namespace lpm::io {
 
 namespace {
 
@@ -80,4 +80,4 @@ std::string history_line(const HistoryRow& row) {
   return line.end();
 }
 
-}  // namespace lpm::output
+}  // namespace lpm::io

@@ -1,5 +1,5 @@
-// Progressive failure against the references of docs/theory.md §9 and the acceptance
-// criteria: ply strengths (UD 0°, UD 90°), first-ply and final failure of a [0/90]s coupon (CLT), a
+// Progressive failure against the references of docs/theory.md §9 and the acceptance criteria:
+// ply strengths (UD 0°, UD 90°), first-ply and final failure of a [0/90]s coupon (CLT), a
 // double-cantilever beam (corrected beam theory) and the breaking protocol (batch vs single
 // bond, bond symmetry after every row, no NaN).
 // The references are computed here from the material data, never taken from the engine.
@@ -17,8 +17,8 @@
 #include "../support/coupon.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
-#include "lpm/config/scene.hpp"
 #include "lpm/failure/failure.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -56,7 +56,7 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
 }
 
 struct Run {
-  std::vector<lpm::output::HistoryRow> history;
+  std::vector<lpm::io::HistoryRow> history;
   lpm::app::RunSummary summary;
   int right = -1;  // index of the loaded group
   bool symmetric_every_row = true;
@@ -65,7 +65,7 @@ struct Run {
   lpm::app::Model model;  // at the end of the run (bond states included)
 };
 
-bool finite_row(const lpm::output::HistoryRow& r) {
+bool finite_row(const lpm::io::HistoryRow& r) {
   if (!std::isfinite(r.strain_energy) || !std::isfinite(r.external_work) ||
       !std::isfinite(r.released_energy) || !std::isfinite(r.residual))
     return false;
@@ -85,7 +85,7 @@ json with_test_solver(json scene) {
 
 Run run(const json& scene_in, const std::string& name, int threads = 2) {
   const json scene = with_test_solver(scene_in);
-  auto model = lpm::app::build_model(lpm::config::parse_scene(scene.dump(), name + ".json"));
+  auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), name + ".json"));
   lpm::app::RunOptions options;
   options.output_directory =
       fs::temp_directory_path() / ("lpm_failure_" + name + "_" + std::to_string(::getpid()));
@@ -397,8 +397,7 @@ TEST_CASE(
   // 2 layers through the thickness) and R = 0.0625 (2 048), opened to ±0.03 mm: the crack has run
   // about two thirds of the ligament. Compared: the energy dissipated, W − U (external work minus
   // the strain energy left), and the same per unit of new crack area (broken matrix bonds × 4R²),
-  // i.e. the lattice's fracture energy. docs/theory.md §9's s_c ∝ R^-½ is what makes them
-  // independent of R.
+  // i.e. the lattice's fracture energy. docs/theory.md §9's s_c ∝ R^-½ is what makes them independent of R.
   std::vector<double> dissipated, fracture_energy;
   for (const double R : {0.125, 0.0625}) {
     const auto r = run(compact_tension(R, 0.03, 30), "ct" + std::to_string(R));

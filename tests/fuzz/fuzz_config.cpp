@@ -323,7 +323,7 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    const lpm::config::Scene scene = lpm::config::parse_scene(text, "fuzz.json");
+    const lpm::io::Scene scene = lpm::io::parse_scene(text, "fuzz.json");
     // The same grid build_model starts from (make_grid does its own range checks).
     std::vector<lpm::lattice::PlyLayers> layers;
     std::vector<std::string> warnings;

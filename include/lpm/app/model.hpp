@@ -24,7 +24,7 @@ struct PlyInfo {
 };
 
 struct Model {
-  config::Scene scene;
+  io::Scene scene;
   lattice::Grid grid;
   std::vector<PlyInfo> plies;
   lattice::ParticleStore particles;
@@ -52,7 +52,7 @@ std::size_t estimate_memory_bytes(std::size_t sites);
 std::size_t available_memory_bytes();
 
 /// Build and check the model. Throws InputError with the offending config field.
-Model build_model(const config::Scene& scene);
+Model build_model(const io::Scene& scene);
 
 /// The model's failure data in the narrow form the failure layer takes (failure/failure.hpp).
 failure::FailureInputs failure_inputs(const Model& model);
@@ -62,7 +62,7 @@ std::vector<double> critical_stretches(const Model& model);
 std::vector<double> ply_angles(const Model& model);
 /// The model's parts in the form the writers take (output/model_parts.hpp): references into
 /// `model`, valid while it lives.
-output::ModelParts model_parts(const Model& model);
+io::ModelParts model_parts(const Model& model);
 
 /// Human-readable summary for --validate and the start of a run.
 std::string describe_model(const Model& model);

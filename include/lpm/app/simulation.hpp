@@ -24,7 +24,7 @@ struct RunOptions {
 };
 
 /// The run state is the record a checkpoint stores (output/run_state.hpp); the driver owns one.
-using output::RunState;
+using io::RunState;
 
 /// Copy every field of `from` into `to` but the history rows (the callers keep those
 /// incrementally); the per-DOF arrays only with `arrays` (otherwise `to`'s are released).
@@ -40,7 +40,7 @@ struct RunSummary {
 };
 
 /// The solver method a config value stands for (`auto`: docs/solvers.md).
-solver::Method solver_method(config::SolverMethod method);
+solver::Method solver_method(io::SolverMethod method);
 
 /// For --validate: which method the run will use and, for the factor methods, the factor's exact
 /// size and cost from its symbolic analysis (the ordering runs; no numeric work), and whether it
@@ -56,7 +56,7 @@ class Simulation {
   RunSummary run();
 
   const RunState& state() const { return state_; }
-  const std::vector<output::HistoryRow>& history() const { return state_.history; }
+  const std::vector<io::HistoryRow>& history() const { return state_.history; }
   const std::vector<double>& displacement() const { return state_.displacement; }
   /// Called after every accepted increment (checkpoint and VTK writers hook in here).
   std::function<void(const Simulation&, bool final)> on_increment;
@@ -78,9 +78,9 @@ class Simulation {
   /// Largest |load| of the loaded group: before this step, or in its rows from `history_mark` on.
   double peak_since(std::size_t history_mark) const;
   Outcome advance(double lambda_target, const solver::RelaxationSettings& settings, bool allow_cut);
-  output::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
-                             double residual, std::int64_t broken_now);
-  double loaded_force(const output::HistoryRow& row) const;
+  io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
+                         double residual, std::int64_t broken_now);
+  double loaded_force(const io::HistoryRow& row) const;
   void write_history() const;
   void write_summary(const RunSummary& summary) const;
   void progress_line(double load_factor, std::int64_t iterations, double residual, bool final);

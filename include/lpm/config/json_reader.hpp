@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace lpm::config {
+namespace lpm::io {
 
 class JsonObject {
  public:
@@ -51,4 +51,4 @@ class JsonObject {
 /// Short human description of a JSON value for error messages ("the string \"abc\"", "null").
 std::string describe(const nlohmann::json& value);
 
-}  // namespace lpm::config
+}  // namespace lpm::io

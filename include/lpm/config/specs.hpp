@@ -13,7 +13,7 @@
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
 
-namespace lpm::config {
+namespace lpm::io {
 
 enum class Units { SI, mm_N_MPa };
 const char* units_name(Units u);
@@ -151,4 +151,4 @@ struct OutputSpec {
   std::vector<ProfileSpec> profiles;
 };
 
-}  // namespace lpm::config
+}  // namespace lpm::io

@@ -22,7 +22,7 @@ const char* damage_group_name(DamageGroup g);
 /// about z, its material (elastic constants and failure criterion) and its spring constants.
 struct PlyFailure {
   double angle = 0;  // degrees
-  const config::MaterialSpec* material = nullptr;
+  const io::MaterialSpec* material = nullptr;
   material::SpringConstants springs;
 };
 
@@ -30,7 +30,7 @@ struct PlyFailure {
 /// calibration depends on it through the spring constants) and the strength scatter.
 struct FailureInputs {
   std::vector<PlyFailure> plies;
-  config::FailureCriterion interface;
+  io::FailureCriterion interface;
   double radius = 0;
   double scatter = 0;  // coefficient of variation
   std::uint64_t seed = 1;

@@ -10,7 +10,7 @@
 #include "lpm/lattice/lattice.hpp"
 #include "lpm/loading/boundary.hpp"
 
-namespace lpm::output {
+namespace lpm::io {
 
 struct ModelParts {
   const lattice::Grid& grid;
@@ -23,4 +23,4 @@ struct ModelParts {
   std::vector<double> ply_angles;  // degrees per ply (failure::damage_group)
 };
 
-}  // namespace lpm::output
+}  // namespace lpm::io
