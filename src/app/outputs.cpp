@@ -9,10 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "lpm/core/error.hpp"
-#include "lpm/io/atomic_file.hpp"
-#include "lpm/io/history.hpp"
-#include "lpm/io/profiles.hpp"
-#include "lpm/io/snapshot.hpp"
+#include "lpm/output/atomic_file.hpp"
+#include "lpm/output/history.hpp"
+#include "lpm/output/profiles.hpp"
+#include "lpm/output/snapshot.hpp"
 
 namespace lpm::app {
 
@@ -161,8 +161,8 @@ void VtkOutput::finished(const Simulation& sim, const RunSummary&) {
 void VtkOutput::snapshot(const Simulation& sim, int done, const double* shell_sums) {
   const auto name = io::snapshot_file_name(done);
   const auto stats =
-      io::write_snapshot(series_.path().parent_path() / name, model_, sim.state().displacement,
-                         done, model_.scene.output, shell_sums);
+      io::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
+                         sim.state().displacement, done, model_.scene.output, shell_sums);
   series_.add(done, name);
   ++snapshots_;
   bytes_ += stats.bytes;
@@ -279,7 +279,8 @@ std::string CheckpointOutput::statistics(double run_seconds) const {
 
 void ProfilesOutput::finished(const Simulation& sim, const RunSummary&) {
   const auto& directory = sim.options().output_directory;
-  if (const int n = io::write_profiles(directory, sim.model(), sim.displacement());
+  if (const int n = io::write_profiles(directory, sim.model().scene.output.profiles,
+                                    model_parts(sim.model()), sim.displacement());
       n > 0 && !sim.options().quiet)
     std::cerr << "profiles: " << n << " file(s) in " << (directory / "profiles").string() << "\n";
 }

@@ -13,9 +13,9 @@
 #include "lpm/app/outputs.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/io/atomic_file.hpp"
-#include "lpm/io/checkpoint.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/output/atomic_file.hpp"
+#include "lpm/output/checkpoint.hpp"
+#include "lpm/config/scene.hpp"
 
 namespace lpm::app {
 
@@ -50,7 +50,7 @@ io::Checkpoint load_restart(const std::filesystem::path& path, const Model& mode
   try {
     auto c = io::read_checkpoint(path);       // missing, truncated, corrupted, not a checkpoint
     io::check_compatible(c, identity, path);  // foreign scene, edited model, other version
-    io::check_bond_states(model, c.bond_state, path);
+    io::check_bond_states(model_parts(model), c.bond_state, path);
     return c;
   } catch (const InputError& e) {
     throw InputError(std::string("--restart: ") + e.what());
@@ -78,10 +78,10 @@ std::string output_what(const RunRequest& request) {
 }
 
 io::ModelIdentity identity_of(const Model& model, const RunRequest& request) {
-  if (model.scene.failure.enabled) failure::check_failure_data(model.scene);
+  if (model.scene.failure.enabled) failure::check_failure_data(failure_inputs(model));
   const auto critical =
       model.scene.failure.enabled ? critical_stretches(model) : std::vector<double>{};
-  return io::identify(model, read_text(request.config), critical);
+  return io::identify(model.scene, model_parts(model), read_text(request.config), critical);
 }
 
 }  // namespace

@@ -53,12 +53,11 @@ double hashed_normal(std::uint64_t seed, std::uint64_t key) {
 
 }  // namespace
 
-void check_failure_data(const io::Scene& scene) {
-  if (!scene.failure.enabled) return;
-  for (std::size_t p = 0; p < scene.plies.size(); ++p) {
-    const auto& mat = scene.materials[scene.plies[p].material];
-    if (!mat.failure.given()) {
-      throw InputError("materials.\"" + mat.name +
+void check_failure_data(const FailureInputs& in) {
+  for (std::size_t p = 0; p < in.plies.size(); ++p) {
+    const auto& ply = in.plies[p];
+    if (!ply.criterion) {
+      throw InputError("materials.\"" + ply.material_name +
                        "\".failure: failure is enabled but this material (laminate.plies[" +
                        std::to_string(p) +
                        "]) has no failure criterion; give one or set failure.enabled to false");

@@ -17,9 +17,9 @@
 #include "../support/files.hpp"
 #include "lpm/app/run.hpp"
 #include "lpm/core/error.hpp"
-#include "lpm/io/checkpoint.hpp"
-#include "lpm/io/history.hpp"
-#include "lpm/io/snapshot.hpp"
+#include "lpm/output/checkpoint.hpp"
+#include "lpm/output/history.hpp"
+#include "lpm/output/snapshot.hpp"
 
 namespace fs = std::filesystem;
 

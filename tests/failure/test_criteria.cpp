@@ -11,7 +11,7 @@
 #include "lpm/app/model.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/criterion.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
 

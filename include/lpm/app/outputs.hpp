@@ -13,8 +13,8 @@
 #include "lpm/app/model.hpp"
 #include "lpm/app/observer.hpp"
 #include "lpm/app/simulation.hpp"
-#include "lpm/io/checkpoint.hpp"
-#include "lpm/io/vtk.hpp"
+#include "lpm/output/checkpoint.hpp"
+#include "lpm/output/vtk.hpp"
 
 namespace lpm::app {
 

@@ -13,8 +13,8 @@
 #include "lpm/failure/criteria/ply_properties.hpp"
 #include "lpm/failure/criteria/strength.hpp"
 #include "lpm/failure/criteria/stretch.hpp"
-#include "lpm/io/json_reader.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/json_reader.hpp"
+#include "lpm/config/specs.hpp"
 
 namespace lpm::failure {
 

@@ -4,12 +4,12 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "lpm/bonds/bond_table.hpp"
 #include "lpm/failure/criterion.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/scene.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/material/spring_constants.hpp"
 
@@ -21,11 +21,13 @@ inline constexpr int kNumDamageGroups = 4;
 const char* damage_group_name(DamageGroup g);
 
 /// What the failure layer needs of one ply of the stack (not the scene, not the model): its angle
-/// about z, its elastic and spring constants, and its material's failure criterion (if any).
+/// about z, its elastic and spring constants, and its material's failure criterion (if any) and
+/// name (for messages).
 struct PlyFailure {
   double angle = 0;  // degrees
   PlyProperties properties;
   std::optional<Criterion> criterion;
+  std::string material_name;
 };
 
 /// The failure data of a run: the plies, the interface criterion, the lattice radius (the energy
@@ -54,9 +56,9 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
                                        const std::vector<std::uint8_t>& no_fail,
                                        const FailureInputs& inputs);
 
-/// Throws InputError if failure is enabled but a ply (or the interface, for a laminate with more
-/// than one ply when no ply criterion applies) has no criterion.
-void check_failure_data(const io::Scene& scene);
+/// For a run with failure enabled: throws InputError, naming the material and the ply, if a ply's
+/// material has no failure criterion.
+void check_failure_data(const FailureInputs& inputs);
 
 /// Particles no longer connected (through intact bonds) to any particle with a prescribed
 /// displacement: loose fragments and single detached particles (1 = detached). The solver freezes

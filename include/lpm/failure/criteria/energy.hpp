@@ -3,7 +3,7 @@
 // plane have stored the plane's critical energy release rate. Config keys: docs/config.md
 // "Failure criteria".
 #include "lpm/failure/criteria/ply_properties.hpp"
-#include "lpm/io/json_reader.hpp"
+#include "lpm/config/json_reader.hpp"
 
 namespace lpm::failure {
 

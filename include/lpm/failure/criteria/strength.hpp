@@ -2,7 +2,7 @@
 // Strength criterion (docs/theory.md §9): a bond breaks at the stretch where the uniaxial stress
 // of its family reaches the ply's strength. Config keys: docs/config.md "Failure criteria".
 #include "lpm/failure/criteria/ply_properties.hpp"
-#include "lpm/io/json_reader.hpp"
+#include "lpm/config/json_reader.hpp"
 
 namespace lpm::failure {
 

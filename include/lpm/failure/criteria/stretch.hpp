@@ -2,7 +2,7 @@
 // Stretch criterion: the critical stretches are given directly, per family group. Config keys:
 // docs/config.md "Failure criteria".
 #include "lpm/failure/criteria/ply_properties.hpp"
-#include "lpm/io/json_reader.hpp"
+#include "lpm/config/json_reader.hpp"
 
 namespace lpm::failure {
 

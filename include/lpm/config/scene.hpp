@@ -1,0 +1,47 @@
+#pragma once
+// The scene: everything a config file describes (docs/config.md), already validated for types
+// and ranges. Geometry-dependent checks (empty regions, cut-outs off the specimen) happen when
+// the model is built. Its parts are the plain types of config/specs.hpp.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "lpm/config/specs.hpp"
+
+namespace lpm::io {
+
+struct Scene {
+  std::filesystem::path source;  // the config file
+  std::string title;
+  Units units = Units::SI;
+  double radius = 0;
+  // Surface correction (docs/surface_correction.md): a bond end whose particle lacks the collinear
+  // opposite neighbour (free surface, hole) counts twice, so surface particles see the bulk energy
+  // density.
+  bool surface_correction = false;
+  // Crack-face contact (forces/contact.hpp): a compression-only, frictionless normal spring between
+  // axial neighbours with no intact bond (cut-out or broken), stiffness contact_penalty·2R·E_axis.
+  bool contact = false;
+  double contact_penalty = 1.0;
+  std::vector<MaterialSpec> materials;
+  std::vector<PlySpec> plies;
+  CriterionBlock interface_failure;
+  double length = 0, width = 0;
+  std::vector<CutoutSpec> cutouts;
+  std::vector<GroupSpec> groups;
+  int increments = 1;
+  SolverSpec solver;
+  FailureControl failure;
+  OutputSpec output;
+
+  double thickness() const;
+};
+
+/// Parse and validate a config file. Throws InputError naming the file, the JSON path and what
+/// was expected.
+Scene load_scene(const std::filesystem::path& config_path);
+
+/// Same, from text (`source_name` is used in messages and for the default output directory).
+Scene parse_scene(const std::string& text, const std::filesystem::path& source_name);
+
+}  // namespace lpm::io
