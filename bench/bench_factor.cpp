@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
   }
   const int nx = std::atoi(argv[1]), ny = std::atoi(argv[2]), layers = std::atoi(argv[3]);
   const bool eigen = argc > 4 && std::string(argv[4]) == "--eigen";
-  auto model = app::build_model(io::parse_scene(scene_json(nx, ny, layers), "bench"));
+  auto model = app::build_model(config::parse_scene(scene_json(nx, ny, layers), "bench"));
   const auto view = model.view();
   const std::size_t n = model.particles.size();
   std::vector<std::uint8_t> constrained(3 * n);

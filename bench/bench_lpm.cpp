@@ -1,6 +1,6 @@
 // bench_lpm — performance harness for the lpm-dr engine (issue "Performance", parts 1 and 5).
 //
-// Builds generated scenes through the public library API (lpm::io::parse_scene on a generated
+// Builds generated scenes through the public library API (lpm::config::parse_scene on a generated
 // JSON string, then lpm::app::build_model) and measures, per scene:
 //   * memory per particle (VmRSS and malloc in-use bytes before/after building the model and
 //     allocating a solver; peak VmHWM during the build);
@@ -39,9 +39,9 @@
 #include <nlohmann/json.hpp>
 
 #include "lpm/app/model.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/config/scene.hpp"
 #include "lpm/solver/relaxation.hpp"
 
 namespace {
@@ -652,8 +652,8 @@ int main(int argc, char** argv) {
       const auto t_build = Clock::now();
       lpm::app::Model model;
       try {
-        model =
-            lpm::app::build_model(lpm::io::parse_scene(scene_json(spec), spec.name() + ".json"));
+        model = lpm::app::build_model(
+            lpm::config::parse_scene(scene_json(spec), spec.name() + ".json"));
       } catch (const std::exception& e) {
         std::cerr << "bench_lpm: " << spec.name() << ": " << e.what() << "\n";
         return 1;

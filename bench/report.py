@@ -117,7 +117,7 @@ def main():
     w("Harness files:")
     w("")
     w("- `bench/bench_lpm.cpp` (target `bench_lpm`, built with the project; `--help` lists the options): "
-      "generated scenes through `lpm::io::parse_scene` + `lpm::app::build_model`; prints the tables, `--json FILE` "
+      "generated scenes through `lpm::config::parse_scene` + `lpm::app::build_model`; prints the tables, `--json FILE` "
       "writes everything (the generated scene text included), `--field-dir DIR` writes the Cauchy equilibrium "
       "fields as packed little-endian records `int32 i, j, k; float64 ux, uy, uz` (36 B, lpm-dr particle order).")
     w("- `bench/lammps_peer.py`: the LAMMPS peer (data file, `run`/`minimize` inputs and logs land in "

@@ -26,7 +26,7 @@ std::size_t available_memory_bytes() {
 
 namespace {
 
-void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
+void check_cutouts(const config::Scene& scene, const lattice::Grid& grid) {
   const double L = scene.length, W = scene.width, tol = 1e-9 * std::max(L, W);
   for (std::size_t i = 0; i < scene.cutouts.size(); ++i) {
     const auto& c = scene.cutouts[i];
@@ -34,7 +34,7 @@ void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
     auto inside = [&](const std::array<double, 2>& p) {
       return p[0] >= -tol && p[0] <= L + tol && p[1] >= -tol && p[1] <= W + tol;
     };
-    if (c.kind == io::CutoutSpec::Kind::hole) {
+    if (c.kind == config::CutoutSpec::Kind::hole) {
       if (!inside(c.center))
         throw InputError(
             where + ".center: the hole centre lies outside the specimen [0, length] × [0, width]");
@@ -44,12 +44,12 @@ void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
         throw InputError(where + ".radius: the hole would cut the specimen apart");
       for (std::size_t k = 0; k < i; ++k) {
         const auto& o = scene.cutouts[k];
-        if (o.kind != io::CutoutSpec::Kind::hole) continue;
+        if (o.kind != config::CutoutSpec::Kind::hole) continue;
         if (std::hypot(o.center[0] - c.center[0], o.center[1] - c.center[1]) < o.radius + c.radius)
           throw InputError(where + ": the hole overlaps specimen.cutouts[" + std::to_string(k) +
                            "]; merge them into one cut-out");
       }
-    } else if (c.kind == io::CutoutSpec::Kind::notch) {
+    } else if (c.kind == config::CutoutSpec::Kind::notch) {
       if (!inside(c.from)) throw InputError(where + ".from: the notch starts outside the specimen");
       if (!inside(c.to)) throw InputError(where + ".to: the notch ends outside the specimen");
       const double thickness = scene.thickness(), ztol = 1e-9 * thickness;
@@ -82,7 +82,7 @@ void check_cutouts(const io::Scene& scene, const lattice::Grid& grid) {
 
 }  // namespace
 
-Model build_model(const io::Scene& scene) {
+Model build_model(const config::Scene& scene) {
   Model model;
   model.scene = scene;
   // The failure criteria first, as when the config parser read them: the scene keeps their blocks.
@@ -204,7 +204,7 @@ std::string describe_model(const Model& m) {
   std::ostringstream out;
   const auto& s = m.scene;
   out << "scene      " << s.title << "  (" << s.source.string() << ", units "
-      << io::units_name(s.units) << ")\n";
+      << config::units_name(s.units) << ")\n";
   out << "lattice    R = " << m.grid.radius << ", spacing " << m.grid.spacing() << ", " << m.grid.nx
       << " x " << m.grid.ny << " x " << m.grid.nz << " sites\n";
   out << "particles  " << m.particles.size() << "\n";
@@ -249,18 +249,19 @@ std::string describe_model(const Model& m) {
     out << "  " << g.name << ": " << g.members.size() << " particles;";
     bool any = false;
     for (int a = 0; a < 3; ++a) {
-      if (g.prescription[a] == io::Prescription::none) continue;
+      if (g.prescription[a] == config::Prescription::none) continue;
       any = true;
       out << " " << axis[a]
-          << (g.prescription[a] == io::Prescription::displacement ? " displacement " : " force ")
+          << (g.prescription[a] == config::Prescription::displacement ? " displacement "
+                                                                      : " force ")
           << g.value[a];
     }
     if (!any) out << " monitor";
     out << "\n";
   }
   out << "loading    " << s.increments << " increment(s); solver "
-      << io::solver_method_name(s.solver.method) << ", tolerance " << s.solver.tolerance << ", max "
-      << s.solver.max_iterations << " iterations\n";
+      << config::solver_method_name(s.solver.method) << ", tolerance " << s.solver.tolerance
+      << ", max " << s.solver.max_iterations << " iterations\n";
   out << "output     " << s.output.directory.string() << "\n";
   for (const auto& w : m.warnings) out << "warning: " << w << "\n";
   return out.str();
@@ -293,7 +294,7 @@ std::vector<double> ply_angles(const Model& model) {
   return angles;
 }
 
-io::ModelParts model_parts(const Model& model) {
+output::ModelParts model_parts(const Model& model) {
   return {model.grid,   model.particles,         model.bonds,      model.constants, model.boundary,
           model.view(), model.particle_volume(), ply_angles(model)};
 }

@@ -57,7 +57,7 @@ void remove_stale_temporaries(const std::filesystem::path& directory) {
 // ---- history.csv ---------------------------------------------------------------------------
 
 void HistoryFile::started(const Simulation& sim) {
-  io::ensure_writable_directory(sim.options().output_directory, "output.directory");
+  output::ensure_writable_directory(sim.options().output_directory, "output.directory");
 }
 
 void HistoryFile::row_recorded(const Simulation& sim, RowKind kind) {
@@ -71,9 +71,9 @@ void HistoryFile::row_recorded(const Simulation& sim, RowKind kind) {
 void HistoryFile::write(const Simulation& sim) {
   std::vector<std::string> names;
   for (const auto& g : sim.model().boundary.groups) names.push_back(g.name);
-  std::string text = io::history_header(names);
-  for (const auto& row : sim.history()) text += io::history_line(row);
-  io::write_file_atomically(sim.options().output_directory / "history.csv", text);
+  std::string text = output::history_header(names);
+  for (const auto& row : sim.history()) text += output::history_line(row);
+  output::write_file_atomically(sim.options().output_directory / "history.csv", text);
 }
 
 // ---- summary.json --------------------------------------------------------------------------
@@ -84,7 +84,7 @@ void SummaryFile::write(const Simulation& sim, const RunSummary& s) {
   j["title"] = model.scene.title;
   j["config"] = model.scene.source.string();
   j["version"] = LPM_VERSION;
-  j["units"] = io::units_name(model.scene.units);
+  j["units"] = config::units_name(model.scene.units);
   j["particles"] = model.particles.size();
   j["bonds"] = model.bonds.num_bond_ends() / 2;
   j["threads"] = sim.options().threads;
@@ -107,10 +107,10 @@ void SummaryFile::write(const Simulation& sim, const RunSummary& s) {
     j["released_energy"] = last.released_energy;
     j["final_strain_energy"] = last.strain_energy;
     for (std::size_t k = 0; k < last.broken_by_group.size(); ++k)  // the history.csv names
-      j[std::string(io::kBrokenByGroupColumns[k])] = last.broken_by_group[k];
+      j[std::string(output::kBrokenByGroupColumns[k])] = last.broken_by_group[k];
   }
   j["completed"] = s.stopped_by_signal == 0;
-  io::write_file_atomically(sim.options().output_directory / "summary.json", j.dump(2) + "\n");
+  output::write_file_atomically(sim.options().output_directory / "summary.json", j.dump(2) + "\n");
 }
 
 // ---- VTK snapshots -------------------------------------------------------------------------
@@ -127,9 +127,9 @@ VtkOutput::VtkOutput(const Model& model, const std::filesystem::path& directory,
   }
 }
 
-void VtkOutput::restore_series(const std::vector<io::VtkSeries::Entry>& entries) {
+void VtkOutput::restore_series(const std::vector<output::VtkSeries::Entry>& entries) {
   if (model_.scene.output.vtk_every <= 0 && entries.empty()) return;
-  std::vector<io::VtkSeries::Entry> present;
+  std::vector<output::VtkSeries::Entry> present;
   for (const auto& e : entries) {
     std::error_code ec;
     if (std::filesystem::exists(series_.path().parent_path() / e.second, ec)) present.push_back(e);
@@ -159,10 +159,10 @@ void VtkOutput::finished(const Simulation& sim, const RunSummary&) {
 }
 
 void VtkOutput::snapshot(const Simulation& sim, int done, const double* shell_sums) {
-  const auto name = io::snapshot_file_name(done);
+  const auto name = output::snapshot_file_name(done);
   const auto stats =
-      io::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
-                         sim.state().displacement, done, model_.scene.output, shell_sums);
+      output::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
+                             sim.state().displacement, done, model_.scene.output, shell_sums);
   series_.add(done, name);
   ++snapshots_;
   bytes_ += stats.bytes;
@@ -180,7 +180,7 @@ std::string VtkOutput::statistics(double run_seconds) const {
 
 // ---- checkpoints and the last good state ---------------------------------------------------
 
-CheckpointOutput::CheckpointOutput(const Model& model, io::ModelIdentity identity,
+CheckpointOutput::CheckpointOutput(const Model& model, output::ModelIdentity identity,
                                    const std::filesystem::path& directory, bool keep_checkpoints,
                                    bool quiet, const VtkOutput& vtk)
     : model_(model),
@@ -231,7 +231,7 @@ std::string CheckpointOutput::run_failed(const Simulation&) {
 
 void CheckpointOutput::checkpoint(const RunState& state, double wall,
                                   const std::vector<std::uint8_t>& bonds, bool keep) {
-  const auto stats = io::write_checkpoint(path_, identity_, state, wall, bonds, vtk_.entries());
+  const auto stats = output::write_checkpoint(path_, identity_, state, wall, bonds, vtk_.entries());
   ++checkpoints_;
   bytes_ += stats.bytes;
   seconds_ += stats.seconds;
@@ -279,8 +279,8 @@ std::string CheckpointOutput::statistics(double run_seconds) const {
 
 void ProfilesOutput::finished(const Simulation& sim, const RunSummary&) {
   const auto& directory = sim.options().output_directory;
-  if (const int n = io::write_profiles(directory, sim.model().scene.output.profiles,
-                                    model_parts(sim.model()), sim.displacement());
+  if (const int n = output::write_profiles(directory, sim.model().scene.output.profiles,
+                                           model_parts(sim.model()), sim.displacement());
       n > 0 && !sim.options().quiet)
     std::cerr << "profiles: " << n << " file(s) in " << (directory / "profiles").string() << "\n";
 }

@@ -11,11 +11,11 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/app/outputs.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/output/atomic_file.hpp"
 #include "lpm/output/checkpoint.hpp"
-#include "lpm/config/scene.hpp"
 
 namespace lpm::app {
 
@@ -45,12 +45,12 @@ void check_output_directory(const std::filesystem::path& directory, const std::s
 }
 
 // Read a checkpoint for --restart and check it against the model; InputError (exit 2) otherwise.
-io::Checkpoint load_restart(const std::filesystem::path& path, const Model& model,
-                            const io::ModelIdentity& identity) {
+output::Checkpoint load_restart(const std::filesystem::path& path, const Model& model,
+                                const output::ModelIdentity& identity) {
   try {
-    auto c = io::read_checkpoint(path);       // missing, truncated, corrupted, not a checkpoint
-    io::check_compatible(c, identity, path);  // foreign scene, edited model, other version
-    io::check_bond_states(model_parts(model), c.bond_state, path);
+    auto c = output::read_checkpoint(path);       // missing, truncated, corrupted, not a checkpoint
+    output::check_compatible(c, identity, path);  // foreign scene, edited model, other version
+    output::check_bond_states(model_parts(model), c.bond_state, path);
     return c;
   } catch (const InputError& e) {
     throw InputError(std::string("--restart: ") + e.what());
@@ -61,7 +61,7 @@ io::Checkpoint load_restart(const std::filesystem::path& path, const Model& mode
 Model load_model(const RunRequest& request) {
   omp_set_num_threads(request.threads);
   const std::string config = request.config.string();
-  const auto scene = io::load_scene(config);
+  const auto scene = config::load_scene(config);
   try {
     return build_model(scene);
   } catch (const InputError& e) {  // name the file, as the parser's messages do
@@ -77,11 +77,11 @@ std::string output_what(const RunRequest& request) {
   return request.output ? "--output" : request.config.string() + ": output.directory";
 }
 
-io::ModelIdentity identity_of(const Model& model, const RunRequest& request) {
+output::ModelIdentity identity_of(const Model& model, const RunRequest& request) {
   if (model.scene.failure.enabled) failure::check_failure_data(failure_inputs(model));
   const auto critical =
       model.scene.failure.enabled ? critical_stretches(model) : std::vector<double>{};
-  return io::identify(model.scene, model_parts(model), read_text(request.config), critical);
+  return output::identify(model.scene, model_parts(model), read_text(request.config), critical);
 }
 
 }  // namespace
@@ -106,7 +106,7 @@ RunSummary run_scene(const RunRequest& request, std::ostream& out) {
   auto model = load_model(request);
   const auto& scene = model.scene;
   const auto directory = output_directory(request, model);
-  io::ensure_writable_directory(directory, output_what(request));  // before any work
+  output::ensure_writable_directory(directory, output_what(request));  // before any work
   if (!request.quiet)
     for (const auto& w : model.warnings) std::cerr << "warning: " << w << "\n";
 

@@ -33,22 +33,23 @@ std::string describe_solver(const Model& model) {
   const auto& s = model.scene.solver;
   const auto method = solver_method(s.method);
   std::ostringstream out;
-  out << "solver: " << io::solver_method_name(s.method);
+  out << "solver: " << config::solver_method_name(s.method);
   if (method != solver::Method::newton_factor) {
-    out << (s.method == io::SolverMethod::automatic ? " -> adr (this build has no sparse factor)"
-                                                    : "")
+    out << (s.method == config::SolverMethod::automatic
+                ? " -> adr (this build has no sparse factor)"
+                : "")
         << "\n";
     return out.str();
   }
-  const auto stencil = s.factor_stencil == io::FactorStencil::local ? solver::Stencil::local
-                                                                    : solver::Stencil::tangent;
+  const auto stencil = s.factor_stencil == config::FactorStencil::local ? solver::Stencil::local
+                                                                        : solver::Stencil::tangent;
   solver::SparseCholesky factor;
   const auto est = factor.analyze(solver::stiffness_pattern(model.view(), stencil));
   const double available = static_cast<double>(core::available_memory_bytes());
   const double limit = available > 0 ? 0.5 * available : 0;
   const bool fits = limit == 0 || est.factor_bytes <= limit;
   out.precision(3);
-  out << (s.method == io::SolverMethod::automatic ? " -> newton-factor" : "") << ": factor of "
+  out << (s.method == config::SolverMethod::automatic ? " -> newton-factor" : "") << ": factor of "
       << est.dofs << " DOFs (" << est.ordering << " ordering) " << est.factor_bytes / 1e6
       << " MB = "
       << est.factor_bytes / std::max(1.0, static_cast<double>(model.particles.size())) / 1e3
@@ -60,15 +61,15 @@ std::string describe_solver(const Model& model) {
   return out.str();
 }
 
-solver::Method solver_method(io::SolverMethod method) {
+solver::Method solver_method(config::SolverMethod method) {
   switch (method) {
-    case io::SolverMethod::adr:
+    case config::SolverMethod::adr:
       return solver::Method::adr;
-    case io::SolverMethod::newton_pcg:
+    case config::SolverMethod::newton_pcg:
       return solver::Method::newton_pcg;
-    case io::SolverMethod::newton_factor:
+    case config::SolverMethod::newton_factor:
       return solver::Method::newton_factor;
-    case io::SolverMethod::automatic:
+    case config::SolverMethod::automatic:
       // The factor method refuses itself (and ADR runs) when the build has no sparse factor or
       // the factor would not fit in half the available memory.
       return solver::sparse_factor_available() ? solver::Method::newton_factor
@@ -88,10 +89,10 @@ void copy_run_state(const RunState& from, RunState& to, bool arrays) {
         target = from.*field.member;  // into the existing buffer
       else
         T().swap(target);
-    } else if constexpr (std::is_same_v<T, std::vector<io::HistoryRow>>) {
+    } else if constexpr (std::is_same_v<T, std::vector<output::HistoryRow>>) {
       // history rows: kept by the callers (only ever appended, or truncated by an undo)
     } else {
-      static_assert(io::kUnhandledFieldType<T>, "copy_run_state: unknown field type");
+      static_assert(output::kUnhandledFieldType<T>, "copy_run_state: unknown field type");
     }
   });
 }
@@ -115,7 +116,7 @@ Simulation::Simulation(Model& model, RunOptions options)
   }
   copy_run_state(state_, saved_state_, /*arrays=*/true);
   // The loaded group: the first one with the largest non-zero prescription (displacement first).
-  for (auto kind : {io::Prescription::displacement, io::Prescription::force}) {
+  for (auto kind : {config::Prescription::displacement, config::Prescription::force}) {
     double best = 0;
     for (std::size_t g = 0; g < model.boundary.groups.size() && loaded_group_ < 0; ++g) {
       const auto& group = model.boundary.groups[g];
@@ -152,14 +153,14 @@ double Simulation::elapsed() const {
          std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
-double Simulation::loaded_force(const io::HistoryRow& row) const {
+double Simulation::loaded_force(const output::HistoryRow& row) const {
   if (loaded_group_ < 0) return 0.0;
   return row.force(static_cast<std::size_t>(loaded_group_), loaded_axis_);
 }
 
-io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations,
-                                   double residual, std::int64_t broken_now) const {
-  io::HistoryRow row;
+output::HistoryRow Simulation::measure(int increment, double load_factor, std::int64_t iterations,
+                                       double residual, std::int64_t broken_now) const {
+  output::HistoryRow row;
   row.increment = increment;
   row.load_factor = load_factor;
   const auto& u = state_.displacement;
@@ -182,13 +183,13 @@ io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64
         mean[a] = weighted / g.value[a];
       }
       switch (g.prescription[a]) {
-        case io::Prescription::displacement:
+        case config::Prescription::displacement:
           force[a] = -force[a];
           break;  // reaction of the support
-        case io::Prescription::force:
+        case config::Prescription::force:
           force[a] = load_factor * g.value[a];
           break;
-        case io::Prescription::none:
+        case config::Prescription::none:
           break;  // force the rest of the body exerts on the group
       }
     }
@@ -213,20 +214,20 @@ io::HistoryRow Simulation::measure(int increment, double load_factor, std::int64
   return row;
 }
 
-void Simulation::record_row(io::HistoryRow row) {
+void Simulation::record_row(output::HistoryRow row) {
   // External work: trapezoid between this and the previous converged state, over every
   // prescribed component (total reaction or applied force × mean displacement: every member of a
   // displacement group moves alike; for force groups the force is spread evenly), added term by
   // term to the running total.
   {
     // The unloaded state (zero displacement and force) precedes the first row.
-    io::HistoryRow unloaded;
+    output::HistoryRow unloaded;
     unloaded.group_values.assign(row.group_values.size(), 0.0);
     const auto& prev = state_.history.empty() ? unloaded : state_.history.back();
     for (std::size_t g = 0; g < model_.boundary.groups.size(); ++g) {
       const auto& group = model_.boundary.groups[g];
       for (int a = 0; a < 3; ++a) {
-        if (group.prescription[a] == io::Prescription::none) continue;
+        if (group.prescription[a] == config::Prescription::none) continue;
         state_.external_work += 0.5 * (row.force(g, a) + prev.force(g, a)) *
                                 (row.displacement(g, a) - prev.displacement(g, a));
       }
@@ -279,7 +280,7 @@ std::function<bool(const std::vector<double>&)> Simulation::post_peak_exit(
   const double frac = model_.scene.failure.stop_at_load_fraction;
   if (frac <= 0 || loaded_group_ < 0) return {};
   const auto& group = model_.boundary.groups[static_cast<std::size_t>(loaded_group_)];
-  if (group.prescription[loaded_axis_] != io::Prescription::displacement) return {};
+  if (group.prescription[loaded_axis_] != config::Prescription::displacement) return {};
   const double peak = peak_since(history_mark);
   if (peak <= 0) return {};
   // "Clearly below": under half the stop level at a residual of 1e-3 (kEarlyExitTolerance).
@@ -484,7 +485,7 @@ RunSummary Simulation::run() {
   settings.stop = options_.stop_signal;
   settings.early_exit_tolerance = 1e-3;
   settings.method = solver_method(scene.solver.method);
-  settings.factor.stencil = scene.solver.factor_stencil == io::FactorStencil::local
+  settings.factor.stencil = scene.solver.factor_stencil == config::FactorStencil::local
                                 ? solver::Stencil::local
                                 : solver::Stencil::tangent;
 

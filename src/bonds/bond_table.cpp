@@ -39,7 +39,7 @@ double crossing(const double p[2], const double q[2], const std::array<double, 2
 // Does the bond p→q cross the notch? Through the thickness unless the notch has a z range; then
 // only where the crossing point's z lies in it (edges included, within 1e-9 of the bond length,
 // so that p→q and q→p agree).
-bool crosses_notch(const double p[3], const double q[3], const io::CutoutSpec& c) {
+bool crosses_notch(const double p[3], const double q[3], const config::CutoutSpec& c) {
   const double t = crossing(p, q, c.from, c.to);
   if (t < 0) return false;
   if (!c.z_limited) return true;
@@ -50,7 +50,7 @@ bool crosses_notch(const double p[3], const double q[3], const io::CutoutSpec& c
 
 // Does the segment p→q cross the plane z = c.z at a point inside the delamination rectangle?
 // The plane lies between particle layers, so a bond either crosses it or lies wholly on one side.
-bool crosses_delamination(const double p[3], const double q[3], const io::CutoutSpec& c) {
+bool crosses_delamination(const double p[3], const double q[3], const config::CutoutSpec& c) {
   if ((p[2] - c.z) * (q[2] - c.z) >= 0) return false;
   const double t = (c.z - p[2]) / (q[2] - p[2]);
   const double x = p[0] + t * (q[0] - p[0]), y = p[1] + t * (q[1] - p[1]);
@@ -61,16 +61,16 @@ bool crosses_delamination(const double p[3], const double q[3], const io::Cutout
 }  // namespace
 
 BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& particles,
-                      const std::vector<io::CutoutSpec>& cutouts) {
+                      const std::vector<config::CutoutSpec>& cutouts) {
   const std::size_t n = particles.size();
   const double h = grid.spacing();
   const double cutoff = h * std::sqrt(2.0) * (1.0 + 1e-6);
   lattice::CellList cells(particles.position, n, cutoff);
 
-  std::vector<const io::CutoutSpec*> notches, delaminations;
+  std::vector<const config::CutoutSpec*> notches, delaminations;
   for (const auto& c : cutouts) {
-    if (c.kind == io::CutoutSpec::Kind::notch) notches.push_back(&c);
-    if (c.kind == io::CutoutSpec::Kind::delamination) delaminations.push_back(&c);
+    if (c.kind == config::CutoutSpec::Kind::notch) notches.push_back(&c);
+    if (c.kind == config::CutoutSpec::Kind::delamination) delaminations.push_back(&c);
   }
 
   BondTable table;

@@ -7,7 +7,7 @@
 
 #include "lpm/core/error.hpp"
 
-namespace lpm::io {
+namespace lpm::config {
 
 using nlohmann::json;
 
@@ -198,4 +198,4 @@ void JsonObject::finish() const {
   }
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::config

@@ -9,7 +9,7 @@
 #include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 
-namespace lpm::io {
+namespace lpm::config {
 
 using nlohmann::json;
 
@@ -678,4 +678,4 @@ Scene load_scene(const std::filesystem::path& config_path) {
   return parse_scene(text.str(), config_path);
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::config

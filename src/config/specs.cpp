@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace lpm::io {
+namespace lpm::config {
 
 const char* units_name(Units u) {
   return u == Units::SI ? "SI" : "mm-N-MPa";
@@ -57,4 +57,4 @@ bool GroupSpec::is_monitor() const {
   return true;
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::config

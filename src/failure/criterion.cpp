@@ -13,7 +13,7 @@ std::vector<std::string> names(std::index_sequence<I...>) {
 
 // The alternative named `kind`, parsed from `block` (kind is one of criterion_names()).
 template <std::size_t I = 0>
-Criterion parse_named(const std::string& kind, io::JsonObject& block, CriterionSite site) {
+Criterion parse_named(const std::string& kind, config::JsonObject& block, CriterionSite site) {
   using C = std::variant_alternative_t<I, Criterion>;
   static_assert(FailureCriterionType<C>, "a failure criterion must provide what the concept lists");
   if constexpr (I + 1 < std::variant_size_v<Criterion>) {
@@ -28,10 +28,10 @@ std::vector<std::string> criterion_names() {
   return names(std::make_index_sequence<std::variant_size_v<Criterion>>{});
 }
 
-std::optional<Criterion> parse_criterion(const io::CriterionBlock& b, CriterionSite site) {
+std::optional<Criterion> parse_criterion(const config::CriterionBlock& b, CriterionSite site) {
   if (!b.given()) return std::nullopt;
   // No file name: the model builder's caller names the config file (as for its other messages).
-  io::JsonObject f(b.value, b.path, "");
+  config::JsonObject f(b.value, b.path, "");
   const std::vector<std::string> known = criterion_names();
   const std::string kind = f.choice("criterion", known, "");
   if (kind.empty()) {

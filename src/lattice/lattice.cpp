@@ -77,14 +77,14 @@ Grid make_grid(double radius, double length, double width, const std::vector<dou
 }
 
 namespace {
-bool inside_hole(const io::CutoutSpec& c, double x, double y) {
+bool inside_hole(const config::CutoutSpec& c, double x, double y) {
   const double dx = x - c.center[0], dy = y - c.center[1];
   return dx * dx + dy * dy < c.radius * c.radius;
 }
 }  // namespace
 
 ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
-                            const std::vector<io::CutoutSpec>& cutouts) {
+                            const std::vector<config::CutoutSpec>& cutouts) {
   std::vector<std::uint8_t> ply_of_layer(static_cast<std::size_t>(grid.nz));
   for (std::size_t p = 0; p < plies.size(); ++p)
     for (int k = 0; k < plies[p].num_layers; ++k)
@@ -109,7 +109,7 @@ ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plie
                      z = grid.coordinate(idx[2]);
         bool removed = false;
         for (const auto& c : cutouts)
-          if (c.kind == io::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;
+          if (c.kind == config::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;
         if (removed) continue;
         store.site.insert(store.site.end(), {idx[0], idx[1], idx[2]});
         store.position.insert(store.position.end(), {x, y, z});

@@ -7,14 +7,14 @@
 
 namespace lpm::loading {
 
-std::vector<std::int32_t> select_region(const io::RegionSpec& region, const lattice::Grid& grid,
+std::vector<std::int32_t> select_region(const config::RegionSpec& region, const lattice::Grid& grid,
                                         const lattice::ParticleStore& particles) {
   std::vector<std::int32_t> members;
   const int n[3] = {grid.nx, grid.ny, grid.nz};
   const double tol = 1e-9 * grid.spacing();
   for (std::size_t i = 0; i < particles.num_owned; ++i) {
     bool in = false;
-    if (region.kind == io::RegionSpec::Kind::face) {
+    if (region.kind == config::RegionSpec::Kind::face) {
       const int k = particles.site[3 * i + region.axis];
       in = region.side == 0 ? k < region.layers : k >= n[region.axis] - region.layers;
     } else {
@@ -32,9 +32,9 @@ std::vector<std::int32_t> select_region(const io::RegionSpec& region, const latt
 namespace {
 
 // A traction acts on a surface: the members must form one lattice plane (each gets one cell face).
-void check_single_layer(const io::GroupSpec& spec, const std::vector<std::int32_t>& members,
+void check_single_layer(const config::GroupSpec& spec, const std::vector<std::int32_t>& members,
                         const lattice::ParticleStore& particles, const std::string& where) {
-  if (spec.region.kind == io::RegionSpec::Kind::face) {
+  if (spec.region.kind == config::RegionSpec::Kind::face) {
     if (spec.region.layers != 1)
       throw InputError(
           where + ": a traction acts on a surface; give the face region \"layers\": 1 (it has " +
@@ -57,7 +57,7 @@ void check_single_layer(const io::GroupSpec& spec, const std::vector<std::int32_
 
 }  // namespace
 
-Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::Grid& grid,
+Boundary make_boundary(const std::vector<config::GroupSpec>& specs, const lattice::Grid& grid,
                        const lattice::ParticleStore& particles) {
   const std::size_t n = particles.size();
   Boundary bc;
@@ -78,11 +78,11 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
     }
     const std::string where = "boundary[" + std::to_string(g) + "] (group \"" + spec.name + "\")";
     for (int a = 0; a < 3; ++a) {
-      if (spec.prescription[a] == io::Prescription::none) continue;
+      if (spec.prescription[a] == config::Prescription::none) continue;
       const double per_particle = spec.value[a] / static_cast<double>(group.members.size());
       // Per-member forces of a force component that is not spread evenly.
       std::vector<double> share;
-      if (spec.prescription[a] == io::Prescription::force &&
+      if (spec.prescription[a] == config::Prescription::force &&
           (spec.traction[a] || !spec.distribution.is_uniform())) {
         if (spec.traction[a])
           check_single_layer(spec, group.members, particles, where + ".traction");
@@ -105,7 +105,7 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
         } else {
           if (!(sum > 0)) {
             std::ostringstream msg;
-            msg << where << ".distribution: the " << io::profile_name(spec.distribution.profile)
+            msg << where << ".distribution: the " << config::profile_name(spec.distribution.profile)
                 << " profile sums to " << sum << " over the group's " << group.members.size()
                 << " particles, so the total force cannot be distributed in proportion to it; "
                    "check \"span\" and "
@@ -130,7 +130,7 @@ Boundary make_boundary(const std::vector<io::GroupSpec>& specs, const lattice::G
           throw InputError(msg.str());
         }
         owner[dof] = static_cast<int>(g);
-        if (spec.prescription[a] == io::Prescription::displacement) {
+        if (spec.prescription[a] == config::Prescription::displacement) {
           bc.dof_kind[dof] = kPrescribed;
           bc.prescribed_displacement[dof] = spec.value[a];
           ++bc.num_prescribed;

@@ -9,7 +9,7 @@
 
 #include "lpm/core/error.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 std::filesystem::path temporary_path_for(const std::filesystem::path& target) {
   auto tmp = target;
@@ -63,4 +63,4 @@ void ensure_writable_directory(const std::filesystem::path& directory, const std
   }
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

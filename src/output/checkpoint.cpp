@@ -10,7 +10,7 @@
 #include "lpm/core/error.hpp"
 #include "lpm/output/h5_archive.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 namespace {
 
@@ -226,8 +226,8 @@ std::uint64_t critical_hash(const std::vector<double>& critical) {
   return xxh64(critical.data(), critical.size() * sizeof(double));
 }
 
-ModelIdentity identify(const Scene& scene, const ModelParts& model, const std::string& config_text,
-                       const std::vector<double>& critical) {
+ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
+                       const std::string& config_text, const std::vector<double>& critical) {
   ModelIdentity id;
   id.version = LPM_VERSION;
   id.title = scene.title;
@@ -496,4 +496,4 @@ void check_bond_states(const ModelParts& model, std::span<const std::uint8_t> st
                          std::to_string(i) + " disagree on whether it is broken");
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

@@ -21,7 +21,7 @@
 #include "lpm/core/error.hpp"
 #include "lpm/output/atomic_file.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 static_assert(std::is_same_v<hid_t, std::int64_t>, "the header stores hid_t as std::int64_t");
 
@@ -772,4 +772,4 @@ std::int64_t H5Reader::scalar_i64(const std::string& name) const {
   return get_i64(name, 1).front();
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <type_traits>
 
-namespace lpm::io {
+namespace lpm::output {
 
 namespace {
 
@@ -80,4 +80,4 @@ std::string history_line(const HistoryRow& row) {
   return line.end();
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

@@ -10,15 +10,15 @@
 #include "lpm/forces/forces.hpp"
 #include "lpm/output/atomic_file.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
-std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const ModelParts& model) {
+std::vector<std::int32_t> select_profile(const config::ProfileSpec& spec, const ModelParts& model) {
   const auto& ps = model.particles;
   const std::size_t n = ps.num_owned;
   std::vector<std::int32_t> out;
   if (n == 0) return out;
   const auto& grid = model.grid;
-  if (spec.kind == ProfileSpec::Kind::line) {
+  if (spec.kind == config::ProfileSpec::Kind::line) {
     const int a1 = spec.axis == 0 ? 1 : 0,
               a2 = spec.axis == 2 ? 1 : 2;  // the other two axes, in order
     // The existing column nearest to `at`: smallest distance, then smallest site indices.
@@ -65,7 +65,8 @@ std::vector<std::int32_t> select_profile(const ProfileSpec& spec, const ModelPar
 }
 
 std::vector<std::pair<std::string, std::string>> format_profiles(
-    const std::vector<ProfileSpec>& specs, const ModelParts& model, const std::vector<double>& u) {
+    const std::vector<config::ProfileSpec>& specs, const ModelParts& model,
+    const std::vector<double>& u) {
   std::vector<std::pair<std::string, std::string>> files;
   if (specs.empty()) return files;
   const auto& view = model.view;
@@ -93,8 +94,9 @@ std::vector<std::pair<std::string, std::string>> format_profiles(
   return files;
 }
 
-int write_profiles(const std::filesystem::path& directory, const std::vector<ProfileSpec>& specs,
-                   const ModelParts& model, const std::vector<double>& u) {
+int write_profiles(const std::filesystem::path& directory,
+                   const std::vector<config::ProfileSpec>& specs, const ModelParts& model,
+                   const std::vector<double>& u) {
   const auto files = format_profiles(specs, model, u);
   if (files.empty()) return 0;
   const auto dir = directory / "profiles";
@@ -106,4 +108,4 @@ int write_profiles(const std::filesystem::path& directory, const std::vector<Pro
   return static_cast<int>(files.size());
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

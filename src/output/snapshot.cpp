@@ -9,7 +9,7 @@
 #include "lpm/failure/failure.hpp"
 #include "lpm/forces/forces.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 namespace {
 bool wants(const std::vector<std::string>& fields, const char* name) {
@@ -129,7 +129,7 @@ std::vector<std::string> snapshot_array_names(const std::vector<std::string>& fi
 
 SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts& model,
                              std::span<const double> displacement, double time,
-                             const OutputSpec& output, const double* shell_sums) {
+                             const config::OutputSpec& output, const double* shell_sums) {
   const auto start = std::chrono::steady_clock::now();
   const std::size_t np = model.particles.size();
   const auto& fields = output.fields;
@@ -177,4 +177,4 @@ std::string snapshot_file_name(int increment) {
   return buf;
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

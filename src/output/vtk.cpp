@@ -14,7 +14,7 @@
 #include "lpm/core/error.hpp"
 #include "lpm/output/atomic_file.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 static_assert(std::endian::native == std::endian::little,
               "write_vtu writes the machine's bytes and declares them LittleEndian");
@@ -298,4 +298,4 @@ void VtkSeries::write() const {
   write_file_atomically(pvd_path_, text);
 }
 
-}  // namespace lpm::io
+}  // namespace lpm::output

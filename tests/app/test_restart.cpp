@@ -205,8 +205,8 @@ void check_identical(const fs::path& ref, const fs::path& resumed,
   CHECK(a.dump(1) == b.dump(1));
   CHECK(b["completed"] == true);
   // Final state: the checkpoints written at the end hold the same displacement and bond states.
-  const auto x = lpm::io::read_checkpoint(ref / "checkpoint.h5");
-  const auto y = lpm::io::read_checkpoint(resumed / "checkpoint.h5");
+  const auto x = lpm::output::read_checkpoint(ref / "checkpoint.h5");
+  const auto y = lpm::output::read_checkpoint(resumed / "checkpoint.h5");
   CHECK(x.state.increment == y.state.increment);
   CHECK(x.state.lambda == y.state.lambda);
   CHECK(x.state.displacement == y.state.displacement);
@@ -219,7 +219,7 @@ void check_identical(const fs::path& ref, const fs::path& resumed,
 /// lists them all.
 void check_same_snapshots(const fs::path& ref, const fs::path& resumed, int increments) {
   for (int k = 1; k <= increments; ++k) {
-    const auto name = lpm::io::snapshot_file_name(k);
+    const auto name = lpm::output::snapshot_file_name(k);
     INFO(name);
     REQUIRE(fs::exists(resumed / "vtk" / name));
     CHECK(slurp(ref / "vtk" / name) == slurp(resumed / "vtk" / name));
@@ -263,7 +263,7 @@ void sigterm_and_resume(int threads, const std::string& solver = "") {
   INFO(slurp(dir / "spawn_stderr.txt"));
   REQUIRE(code == 143);
   REQUIRE(fs::exists(cut / "checkpoint.h5"));
-  const auto at_stop = lpm::io::read_checkpoint(cut / "checkpoint.h5");
+  const auto at_stop = lpm::output::read_checkpoint(cut / "checkpoint.h5");
   const auto summary_at_stop = nlohmann::json::parse(slurp(cut / "summary.json"));
   CHECK(summary_at_stop["completed"] == false);
   const long broken_at_stop =
@@ -288,7 +288,7 @@ void sigterm_and_resume(int threads, const std::string& solver = "") {
 
 // Expected point data of a snapshot, from a checkpoint of the same state (positions, displacement,
 // ply and damage computed here; stress and the damage groups by the engine's functions).
-nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoint& c,
+nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::output::Checkpoint& c,
                                  double time) {
   std::copy(c.bond_state.begin(), c.bond_state.end(), model.bonds.state.begin());
   const auto& u = c.state.displacement;
@@ -317,10 +317,11 @@ nlohmann::json expected_snapshot(lpm::app::Model& model, const lpm::io::Checkpoi
   pd["displacement"] = {{"type", "Float64"}, {"components", 3}, {"values", u}};
   pd["damage"] = {{"type", "Float64"}, {"components", 1}, {"values", damage}};
   pd["ply"] = {{"type", "UInt8"}, {"components", 1}, {"values", model.particles.ply}};
-  pd["stress"] = {{"type", "Float64"},
-                  {"components", 6},
-                  {"values", lpm::io::stress_vtk_order(lpm::app::model_parts(model), u, nullptr)}};
-  const auto fam = lpm::io::damage_by_family(lpm::app::model_parts(model));
+  pd["stress"] = {
+      {"type", "Float64"},
+      {"components", 6},
+      {"values", lpm::output::stress_vtk_order(lpm::app::model_parts(model), u, nullptr)}};
+  const auto fam = lpm::output::damage_by_family(lpm::app::model_parts(model));
   const char* names[4] = {"damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
   for (std::size_t g = 0; g < 4; ++g)
     pd[names[g]] = {
@@ -383,7 +384,7 @@ TEST_CASE(
   CHECK(r.out.find("vtk: 5 snapshot(s)") != std::string::npos);
   for (int k = 1; k <= 5; ++k)
     CHECK(fs::exists(ref / ("checkpoint_00000" + std::to_string(k) + ".h5")));
-  const auto kept = lpm::io::read_checkpoint(ref / "checkpoint_000004.h5");
+  const auto kept = lpm::output::read_checkpoint(ref / "checkpoint_000004.h5");
   REQUIRE(kept.state.increment == 5);
   const long broken_at_4 = kept.state.history.back().broken_bonds;
   const long final_broken = max_broken(ref / "history.csv");
@@ -395,8 +396,8 @@ TEST_CASE(
   // changes what may change: solver.max_iterations and output.directory.
   fs::create_directories(again / "vtk");
   for (int k = 1; k <= 4; ++k)
-    fs::copy_file(ref / "vtk" / lpm::io::snapshot_file_name(k),
-                  again / "vtk" / lpm::io::snapshot_file_name(k));
+    fs::copy_file(ref / "vtk" / lpm::output::snapshot_file_name(k),
+                  again / "vtk" / lpm::output::snapshot_file_name(k));
   auto text = notched_coupon(R"( "solver": {"max_iterations": 300000},)");
   text.replace(text.find("\"output\": {"), 11,
                "\"output\": {\"directory\": \"" + again.string() + "\", ");
@@ -415,16 +416,17 @@ TEST_CASE(
   if (!have_vtk()) {
     MESSAGE("/usr/bin/python3 cannot import vtk (python3-vtk9): independent VTK read-back skipped");
   } else {
-    auto model = lpm::app::build_model(lpm::io::load_scene(config));
+    auto model = lpm::app::build_model(lpm::config::load_scene(config));
     for (int k : {1, 4, 5}) {
       const auto c =
-          lpm::io::read_checkpoint(ref / ("checkpoint_00000" + std::to_string(k) + ".h5"));
+          lpm::output::read_checkpoint(ref / ("checkpoint_00000" + std::to_string(k) + ".h5"));
       INFO("snapshot " << k);
-      CHECK(read_vtu(again / "vtk" / lpm::io::snapshot_file_name(k),
+      CHECK(read_vtu(again / "vtk" / lpm::output::snapshot_file_name(k),
                      expected_snapshot(model, c, k)) == 0);
     }
     nlohmann::json series;
-    for (int k = 1; k <= 5; ++k) series["entries"].push_back({k, lpm::io::snapshot_file_name(k)});
+    for (int k = 1; k <= 5; ++k)
+      series["entries"].push_back({k, lpm::output::snapshot_file_name(k)});
     CHECK(read_vtu(again / "vtk" / "series.pvd", series) == 0);
   }
 
@@ -461,9 +463,9 @@ TEST_CASE(
       CHECK(f.exit_code == 1);
       CHECK(f.err.find("did not converge") != std::string::npos);
       CHECK(f.err.find("the last good state (after increment 3") != std::string::npos);
-      const auto c = lpm::io::read_checkpoint(failing / "checkpoint.h5");
+      const auto c = lpm::output::read_checkpoint(failing / "checkpoint.h5");
       CHECK(c.state.increment == 4);
-      const auto at_3 = lpm::io::read_checkpoint(ref / "checkpoint_000003.h5");
+      const auto at_3 = lpm::output::read_checkpoint(ref / "checkpoint_000003.h5");
       CHECK(c.state.displacement == at_3.state.displacement);
       CHECK(c.bond_state == at_3.bond_state);
       CHECK(c.state.history.size() == at_3.state.history.size());
@@ -513,8 +515,8 @@ TEST_CASE(
   REQUIRE(r.exit_code == 0);
   CHECK(nlohmann::json::parse(slurp(ref / "summary.json"))["particles"] == 8736);
   fs::create_directories(again / "vtk");
-  fs::copy_file(ref / "vtk" / lpm::io::snapshot_file_name(1),
-                again / "vtk" / lpm::io::snapshot_file_name(1));
+  fs::copy_file(ref / "vtk" / lpm::output::snapshot_file_name(1),
+                again / "vtk" / lpm::output::snapshot_file_name(1));
   const auto resumed =
       run("--quiet --threads 2 --config " + quote(config) + " --output " + quote(again.string()) +
               " --restart " + quote((ref / "checkpoint_000001.h5").string()),
@@ -575,7 +577,7 @@ TEST_CASE(
     INFO(v.out << v.err);
     CHECK(v.exit_code == 0);
     CHECK(v.out.find("ok: checkpoint") != std::string::npos);
-    CHECK_NOTHROW((void)lpm::io::read_checkpoint(out / "checkpoint.h5"));
+    CHECK_NOTHROW((void)lpm::output::read_checkpoint(out / "checkpoint.h5"));
     restart = (dir / "resume.h5").string();
     fs::copy_file(out / "checkpoint.h5", restart, fs::copy_options::overwrite_existing);
   }
@@ -607,7 +609,7 @@ TEST_CASE("restart: SIGINT exits 130 with a checkpoint") {
   }
   CHECK(code == 130);
   CHECK(slurp(dir / "spawn_stderr.txt").find("checkpoint written") != std::string::npos);
-  const auto c = lpm::io::read_checkpoint(out / "checkpoint.h5");
+  const auto c = lpm::output::read_checkpoint(out / "checkpoint.h5");
   CHECK(c.state.increment >= 3);
   CHECK(c.state.history.size() == static_cast<std::size_t>(c.state.increment - 1));
   fs::remove_all(dir);

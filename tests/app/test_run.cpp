@@ -110,7 +110,7 @@ struct EventLog : lpm::app::RunObserver {
 
 /// Keeps a copy of every history row it is told about, and drops those a cut back undoes.
 struct RowKeeper : lpm::app::RunObserver {
-  std::vector<lpm::io::HistoryRow> rows;
+  std::vector<lpm::output::HistoryRow> rows;
   std::vector<std::string> group_names;
 
   void started(const lpm::app::Simulation& sim) override {
@@ -122,8 +122,8 @@ struct RowKeeper : lpm::app::RunObserver {
   }
   void cut_back(const lpm::app::Simulation& sim) override { rows.resize(sim.history().size()); }
   std::string csv() const {
-    std::string text = lpm::io::history_header(group_names);
-    for (const auto& row : rows) text += lpm::io::history_line(row);
+    std::string text = lpm::output::history_header(group_names);
+    for (const auto& row : rows) text += lpm::output::history_line(row);
     return text;
   }
 };
@@ -194,13 +194,13 @@ TEST_CASE("run driver: VTK every 4 and checkpoints every 4 increments, and after
       kept.push_back(entry.path().filename().string());
   std::sort(kept.begin(), kept.end());
   CHECK(kept == std::vector<std::string>{"checkpoint_000004.h5", "checkpoint_000006.h5"});
-  const auto c = lpm::io::read_checkpoint(out / "checkpoint_000004.h5");
+  const auto c = lpm::output::read_checkpoint(out / "checkpoint_000004.h5");
   CHECK(c.state.increment == 5);
   CHECK(c.state.lambda == doctest::Approx(4 / 6.0).epsilon(1e-15));
   REQUIRE(c.vtk_entries.size() == 1);  // the snapshots written up to it
   CHECK(c.vtk_entries[0].first == 4);
   // checkpoint.h5 is the final state, the same file as the last kept one.
-  const auto last = lpm::io::read_checkpoint(out / "checkpoint.h5");
+  const auto last = lpm::output::read_checkpoint(out / "checkpoint.h5");
   CHECK(last.state.increment == 7);
   CHECK(last.state.lambda == 1.0);
   CHECK(slurp(out / "checkpoint.h5") == slurp(out / "checkpoint_000006.h5"));
@@ -210,8 +210,8 @@ TEST_CASE("run driver: VTK every 4 and checkpoints every 4 increments, and after
   for (const auto& entry : fs::directory_iterator(out / "vtk"))
     snapshots.push_back(entry.path().filename().string());
   std::sort(snapshots.begin(), snapshots.end());
-  CHECK(snapshots == std::vector<std::string>{"series.pvd", lpm::io::snapshot_file_name(4),
-                                              lpm::io::snapshot_file_name(6)});
+  CHECK(snapshots == std::vector<std::string>{"series.pvd", lpm::output::snapshot_file_name(4),
+                                              lpm::output::snapshot_file_name(6)});
   CHECK(report.str().find("checkpoints: 2 written") != std::string::npos);
   CHECK(report.str().find("vtk: 2 snapshot(s)") != std::string::npos);
   fs::remove_all(dir);
@@ -257,7 +257,7 @@ TEST_CASE(
   CHECK(count(observer.events, 'E') == 0);
   const auto out = dir / "out";
   REQUIRE(fs::exists(out / "checkpoint.h5"));
-  const auto c = lpm::io::read_checkpoint(out / "checkpoint.h5");
+  const auto c = lpm::output::read_checkpoint(out / "checkpoint.h5");
   CHECK(c.state.history.size() == observer.rows_accepted);
   CHECK(c.state.lambda == observer.lambda_accepted);
   // A sub-step: between increments 3 and 4 (of 6), the fourth not done.
@@ -297,7 +297,7 @@ TEST_CASE("run driver: a failed step checkpoints the last good state and says wh
     else  // the periodic checkpoint after increment 1 is it
       CHECK(message.find("the last good state (after increment 1) is in") != std::string::npos);
     const auto out = dir / "out";
-    const auto c = lpm::io::read_checkpoint(out / "checkpoint.h5");
+    const auto c = lpm::output::read_checkpoint(out / "checkpoint.h5");
     CHECK(c.state.increment == 2);
     CHECK(c.state.lambda == 0.25);
     CHECK(c.state.history.size() == 1);

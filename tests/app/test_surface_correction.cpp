@@ -42,7 +42,7 @@ double coupon_modulus(bool correction) {
       {"boundary", lpm::test::roller_coupon_boundary(R, W, T, pull)},
       {"solver", {{"tolerance", 1e-8}}},
       {"output", {{"vtk_every", 0}, {"checkpoint_every", 0}}}};
-  auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), "ud90_modulus.json"));
+  auto model = lpm::app::build_model(lpm::config::parse_scene(scene.dump(), "ud90_modulus.json"));
   lpm::app::RunOptions options;
   options.output_directory =
       fs::temp_directory_path() /

@@ -1,7 +1,7 @@
 #include <doctest/doctest.h>
 
-#include "lpm/core/error.hpp"
 #include "lpm/config/scene.hpp"
+#include "lpm/core/error.hpp"
 
 using namespace lpm;
 
@@ -18,7 +18,7 @@ const std::string kMinimal = R"({
 
 std::string error_of(const std::string& text) {
   try {
-    io::parse_scene(text, "case.json");
+    config::parse_scene(text, "case.json");
   } catch (const InputError& e) {
     return e.what();
   }
@@ -33,8 +33,8 @@ std::string with(std::string text, const std::string& from, const std::string& t
 }  // namespace
 
 TEST_CASE("a minimal scene parses with the documented defaults") {
-  const auto s = io::parse_scene(kMinimal, "dir/minimal.json");
-  CHECK(s.units == io::Units::SI);
+  const auto s = config::parse_scene(kMinimal, "dir/minimal.json");
+  CHECK(s.units == config::Units::SI);
   CHECK(s.title == "minimal");
   CHECK(s.increments == 1);
   CHECK(s.solver.tolerance == 1e-6);
@@ -42,13 +42,13 @@ TEST_CASE("a minimal scene parses with the documented defaults") {
   CHECK(s.materials[0].isotropic_input);
   CHECK(s.materials[0].constants.G12 == doctest::Approx(70e9 / 2.66));
   CHECK(s.materials[0].closure == material::Closure::tensor);
-  CHECK(s.groups[1].prescription[0] == io::Prescription::displacement);
+  CHECK(s.groups[1].prescription[0] == config::Prescription::displacement);
   CHECK(s.groups[1].region.layers == 2);
-  CHECK(s.groups[0].prescription[2] == io::Prescription::displacement);
+  CHECK(s.groups[0].prescription[2] == config::Prescription::displacement);
   CHECK_FALSE(s.failure.enabled);
-  const auto mm = io::parse_scene(
+  const auto mm = config::parse_scene(
       with(kMinimal, R"("lattice")", R"("units": "mm-N-MPa", "lattice")"), "x.json");
-  CHECK(mm.units == io::Units::mm_N_MPa);
+  CHECK(mm.units == config::Units::mm_N_MPa);
 }
 
 TEST_CASE("errors name the JSON path and what was expected") {
@@ -87,7 +87,7 @@ TEST_CASE("malformed JSON reports line and column") {
 
 TEST_CASE("a missing config file is an input error naming the file") {
   try {
-    io::load_scene("/nonexistent/scene.json");
+    config::load_scene("/nonexistent/scene.json");
     FAIL("expected an error");
   } catch (const InputError& e) {
     CHECK(std::string(e.what()).find("/nonexistent/scene.json") != std::string::npos);

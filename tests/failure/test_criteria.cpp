@@ -9,9 +9,9 @@
 #include <string>
 
 #include "lpm/app/model.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/criterion.hpp"
-#include "lpm/config/scene.hpp"
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
 
@@ -203,7 +203,7 @@ TEST_CASE("criteria: the scene keeps the blocks, build_model parses them (messag
       {"specimen", {{"length", 2.0}, {"width", 1.0}}},
       {"boundary",
        json::array({{{"name", "left"}, {"region", {{"face", "x-"}}}, {"fix", {"x", "y", "z"}}}})}};
-  const auto s = lpm::io::parse_scene(scene.dump(), "criteria.json");
+  const auto s = lpm::config::parse_scene(scene.dump(), "criteria.json");
   CHECK(s.materials[0].failure.given());
   CHECK(s.materials[0].failure.path == "materials.m.failure");
   CHECK(s.interface_failure.path == "laminate.interface.failure");
@@ -214,12 +214,12 @@ TEST_CASE("criteria: the scene keeps the blocks, build_model parses them (messag
   // A bad block passes the config parser (it only checks for an object) and is refused, naming
   // its path, before any geometry is built.
   scene["materials"]["m"]["failure"]["Xt"] = -1;
-  const auto bad = lpm::io::parse_scene(scene.dump(), "criteria.json");
+  const auto bad = lpm::config::parse_scene(scene.dump(), "criteria.json");
   CHECK_THROWS_WITH_AS(lpm::app::build_model(bad),
                        "materials.m.failure.Xt: expected a positive number, got -1",
                        lpm::InputError);
   scene["materials"]["m"]["failure"] = 3;
-  CHECK_THROWS_WITH_AS(lpm::io::parse_scene(scene.dump(), "criteria.json"),
+  CHECK_THROWS_WITH_AS(lpm::config::parse_scene(scene.dump(), "criteria.json"),
                        "criteria.json: materials.m.failure: expected an object, got 3",
                        lpm::InputError);
 }

@@ -17,8 +17,8 @@
 #include "../support/coupon.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/app/simulation.hpp"
-#include "lpm/failure/failure.hpp"
 #include "lpm/config/scene.hpp"
+#include "lpm/failure/failure.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -56,7 +56,7 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
 }
 
 struct Run {
-  std::vector<lpm::io::HistoryRow> history;
+  std::vector<lpm::output::HistoryRow> history;
   lpm::app::RunSummary summary;
   int right = -1;  // index of the loaded group
   bool symmetric_every_row = true;
@@ -65,7 +65,7 @@ struct Run {
   lpm::app::Model model;  // at the end of the run (bond states included)
 };
 
-bool finite_row(const lpm::io::HistoryRow& r) {
+bool finite_row(const lpm::output::HistoryRow& r) {
   if (!std::isfinite(r.strain_energy) || !std::isfinite(r.external_work) ||
       !std::isfinite(r.released_energy) || !std::isfinite(r.residual))
     return false;
@@ -85,7 +85,7 @@ json with_test_solver(json scene) {
 
 Run run(const json& scene_in, const std::string& name, int threads = 2) {
   const json scene = with_test_solver(scene_in);
-  auto model = lpm::app::build_model(lpm::io::parse_scene(scene.dump(), name + ".json"));
+  auto model = lpm::app::build_model(lpm::config::parse_scene(scene.dump(), name + ".json"));
   lpm::app::RunOptions options;
   options.output_directory =
       fs::temp_directory_path() / ("lpm_failure_" + name + "_" + std::to_string(::getpid()));

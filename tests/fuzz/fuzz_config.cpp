@@ -324,7 +324,7 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    const lpm::io::Scene scene = lpm::io::parse_scene(text, "fuzz.json");
+    const lpm::config::Scene scene = lpm::config::parse_scene(text, "fuzz.json");
     // build_model parses the failure criteria (failure/criterion.hpp); parse them here as well so
     // that scenes too large to build still feed that parser.
     for (const auto& m : scene.materials)

@@ -24,9 +24,9 @@
 #include "lpm/app/simulation.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/failure/failure.hpp"
-#include "lpm/output/checkpoint.hpp"
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
+#include "lpm/output/checkpoint.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -243,9 +243,9 @@ TEST_CASE(
 
 // ---------------------------------------------------------------------------------------------
 namespace {
-/// IM7-like ply whose C22 − C23 − G12 = margin · G12 (docs/theory.md §4: k3 = k5 = 4R(C22 − C23 − G12)).
-/// For a transversely isotropic ply C22 − C23 = E2/(1 + ν23), so ν23 = E2/((1 + margin) G12) − 1;
-/// G23 is the consistent E2/(2(1 + ν23)).
+/// IM7-like ply whose C22 − C23 − G12 = margin · G12 (docs/theory.md §4: k3 = k5 = 4R(C22 − C23 −
+/// G12)). For a transversely isotropic ply C22 − C23 = E2/(1 + ν23), so ν23 = E2/((1 + margin) G12)
+/// − 1; G23 is the consistent E2/(2(1 + ν23)).
 json near_limit_material(double margin) {
   json m = im7_material();
   const double E2 = m["E2"], G12 = m["G12"];
@@ -705,7 +705,7 @@ TEST_CASE(
   CHECK(r.err.find("the last good state (after increment 1") != std::string::npos);
   // The last good state: increment 1 done, its history row, readable.
   REQUIRE(fs::exists(out / "checkpoint.h5"));
-  const auto c = lpm::io::read_checkpoint(out / "checkpoint.h5");
+  const auto c = lpm::output::read_checkpoint(out / "checkpoint.h5");
   CHECK(c.state.increment == 2);
   CHECK(c.state.lambda == doctest::Approx(0.25));
   CHECK(c.state.history.size() == 1);

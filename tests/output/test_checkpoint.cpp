@@ -75,13 +75,13 @@ std::string foreign_scene() {
 }
 
 lpm::app::Model build(const std::string& text, const std::string& name = "coupon.json") {
-  return lpm::app::build_model(lpm::io::parse_scene(text, name));
+  return lpm::app::build_model(lpm::config::parse_scene(text, name));
 }
 
-lpm::io::ModelIdentity identity_of(const lpm::app::Model& m, const std::string& text) {
+lpm::output::ModelIdentity identity_of(const lpm::app::Model& m, const std::string& text) {
   std::vector<double> critical;
   if (m.scene.failure.enabled) critical = lpm::app::critical_stretches(m);
-  return lpm::io::identify(m.scene, lpm::app::model_parts(m), text, critical);
+  return lpm::output::identify(m.scene, lpm::app::model_parts(m), text, critical);
 }
 
 std::string error_of(const std::function<void()>& f) {
@@ -93,7 +93,7 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
-bool same_row(const lpm::io::HistoryRow& a, const lpm::io::HistoryRow& b, bool with_wall) {
+bool same_row(const lpm::output::HistoryRow& a, const lpm::output::HistoryRow& b, bool with_wall) {
   return a.increment == b.increment && a.load_factor == b.load_factor &&
          a.group_values == b.group_values && a.strain_energy == b.strain_energy &&
          a.broken_bonds == b.broken_bonds && a.bonds_broken_in_row == b.bonds_broken_in_row &&
@@ -126,7 +126,7 @@ TEST_CASE(
     s.displacement_before.push_back(-1e-17 * static_cast<double>(k));
   }
   for (int r = 0; r < 5; ++r) {
-    lpm::io::HistoryRow h;
+    lpm::output::HistoryRow h;
     h.increment = 1 + r / 2;
     h.load_factor = 0.1 * r;
     for (int g = 0; g < 12; ++g) h.group_values.push_back(r * 100.0 + g + 0.125);
@@ -144,14 +144,14 @@ TEST_CASE(
   }
   std::vector<std::uint8_t> bonds(model.bonds.num_bond_ends(), 0);
   for (std::size_t b = 0; b < bonds.size(); b += 5) bonds[b] = 1;
-  const std::vector<lpm::io::VtkSeries::Entry> vtk{{1, "snapshot_000001.vtu"},
-                                                   {3, "snapshot_000003.vtu"}};
+  const std::vector<lpm::output::VtkSeries::Entry> vtk{{1, "snapshot_000001.vtu"},
+                                                       {3, "snapshot_000003.vtu"}};
   const auto path = dir.path / "checkpoint.h5";
-  const auto stats = lpm::io::write_checkpoint(path, id, s, 12.25, bonds, vtk);
+  const auto stats = lpm::output::write_checkpoint(path, id, s, 12.25, bonds, vtk);
   CHECK(stats.bytes == fs::file_size(path));
-  CHECK_FALSE(fs::exists(lpm::io::temporary_path_for(path)));
+  CHECK_FALSE(fs::exists(lpm::output::temporary_path_for(path)));
 
-  const auto c = lpm::io::read_checkpoint(path);
+  const auto c = lpm::output::read_checkpoint(path);
   CHECK(c.identity.version == LPM_VERSION);
   CHECK(c.identity.scene_json == id.scene_json);
   CHECK(c.identity.scene_hash == id.scene_hash);
@@ -177,24 +177,24 @@ TEST_CASE(
   CHECK(std::signbit(c.state.history[0].external_work));
   CHECK(c.bond_state == bonds);
   CHECK(c.vtk_entries == vtk);
-  CHECK_NOTHROW(lpm::io::check_compatible(c, id, path));
+  CHECK_NOTHROW(lpm::output::check_compatible(c, id, path));
 }
 
 TEST_CASE(
     "checkpoint: the model identity ignores title, output.* and solver.max_iterations, nothing "
     "else") {
-  const auto base = lpm::io::model_defining_json(notched_coupon(), "a.json");
+  const auto base = lpm::output::model_defining_json(notched_coupon(), "a.json");
   // Comments, key order, number spelling and the ignored keys do not matter.
   const std::string same = R"({ // a comment
     "output": {"directory": "elsewhere", "vtk_every": 3}, "title": "renamed",
     "solver": {"max_iterations": 5},
     "units": "mm-N-MPa", "lattice": {"radius": 1e-1},)" +
                            notched_coupon().substr(notched_coupon().find("\"materials\""));
-  CHECK(lpm::io::model_defining_json(same, "b.json") == base);
-  CHECK(lpm::io::model_defining_json(notched_coupon("9081"), "a.json") != base);
+  CHECK(lpm::output::model_defining_json(same, "b.json") == base);
+  CHECK(lpm::output::model_defining_json(notched_coupon("9081"), "a.json") != base);
   CHECK(base.find("output") == std::string::npos);
   CHECK(base.find("title") == std::string::npos);
-  CHECK_THROWS_AS(lpm::io::model_defining_json("{ nope", "c.json"), lpm::InputError);
+  CHECK_THROWS_AS(lpm::output::model_defining_json("{ nope", "c.json"), lpm::InputError);
 }
 
 TEST_CASE(
@@ -208,38 +208,38 @@ TEST_CASE(
   s.displacement.assign(3 * model.particles.size(), 0.0);
   s.displacement_before = s.displacement;
   const auto path = dir.path / "checkpoint.h5";
-  lpm::io::write_checkpoint(path, id, s, 0, model.bonds.state, {});
-  const auto c = lpm::io::read_checkpoint(path);
+  lpm::output::write_checkpoint(path, id, s, 0, model.bonds.state, {});
+  const auto c = lpm::output::read_checkpoint(path);
 
   // Output-only edits and the iteration limit are fine.
   const auto relaxed = notched_coupon("9080", R"(, "directory": "other")");
-  CHECK_NOTHROW(lpm::io::check_compatible(c, identity_of(build(relaxed), relaxed), path));
+  CHECK_NOTHROW(lpm::output::check_compatible(c, identity_of(build(relaxed), relaxed), path));
 
   const auto edited = notched_coupon("9000");
   auto msg =
-      error_of([&] { lpm::io::check_compatible(c, identity_of(build(edited), edited), path); });
+      error_of([&] { lpm::output::check_compatible(c, identity_of(build(edited), edited), path); });
   CHECK(msg.find("model was edited") != std::string::npos);
   CHECK(msg.find("materials.IM7.E2 changed from 9080 to 9000") != std::string::npos);
 
   const auto foreign = foreign_scene();
   msg = error_of([&] {
-    lpm::io::check_compatible(c, identity_of(build(foreign, "other.json"), foreign), path);
+    lpm::output::check_compatible(c, identity_of(build(foreign, "other.json"), foreign), path);
   });
   CHECK(msg.find("different scene") != std::string::npos);
   CHECK(msg.find("'notched cross-ply coupon'") != std::string::npos);
 
   auto other_version = id;
   other_version.version = "0.0.0-other";
-  msg = error_of([&] { lpm::io::check_compatible(c, other_version, path); });
+  msg = error_of([&] { lpm::output::check_compatible(c, other_version, path); });
   CHECK(msg.find("lpm-dr 0.0.0-other") != std::string::npos);
 
   auto rebuilt = id;
   rebuilt.model_fingerprint ^= 1;
-  msg = error_of([&] { lpm::io::check_compatible(c, rebuilt, path); });
+  msg = error_of([&] { lpm::output::check_compatible(c, rebuilt, path); });
   CHECK(msg.find("builds the model differently") != std::string::npos);
   rebuilt = id;
   rebuilt.critical_hash ^= 1;
-  msg = error_of([&] { lpm::io::check_compatible(c, rebuilt, path); });
+  msg = error_of([&] { lpm::output::check_compatible(c, rebuilt, path); });
   CHECK(msg.find("critical bond stretches") != std::string::npos);
 }
 
@@ -249,26 +249,28 @@ TEST_CASE("checkpoint: inconsistent bond states and damaged files are refused") 
   const auto model = build(text);
   std::vector<std::uint8_t> bonds(model.bonds.num_bond_ends(), 0);
   bonds[0] = 1;  // one end broken, its mate intact
-  auto msg =
-      error_of([&] { lpm::io::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
+  auto msg = error_of(
+      [&] { lpm::output::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
   CHECK(msg.find("disagree") != std::string::npos);
   bonds[0] = 7;
-  msg = error_of([&] { lpm::io::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
+  msg = error_of(
+      [&] { lpm::output::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
   CHECK(msg.find("invalid state") != std::string::npos);
   bonds.pop_back();
-  msg = error_of([&] { lpm::io::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
+  msg = error_of(
+      [&] { lpm::output::check_bond_states(lpm::app::model_parts(model), bonds, "x.h5"); });
   CHECK(msg.find("bond states") != std::string::npos);
 
   // Not a checkpoint: an lpm-dr archive of another kind.
   const auto other = dir.path / "other.h5";
   {
-    lpm::io::H5Writer w(other);
+    lpm::output::H5Writer w(other);
     w.put_scalar("x", 1.0);
     w.commit();
   }
-  msg = error_of([&] { (void)lpm::io::read_checkpoint(other); });
+  msg = error_of([&] { (void)lpm::output::read_checkpoint(other); });
   CHECK(msg.find("not an lpm-dr run checkpoint") != std::string::npos);
-  msg = error_of([&] { (void)lpm::io::read_checkpoint(dir.path / "missing.h5"); });
+  msg = error_of([&] { (void)lpm::output::read_checkpoint(dir.path / "missing.h5"); });
   CHECK(msg.find("does not exist") != std::string::npos);
 }
 
@@ -302,17 +304,17 @@ TEST_CASE(
   REQUIRE(a_summary.stopped_by_signal == SIGTERM);
   REQUIRE(a.state().increment == 5);
   const auto path = dir.path / "checkpoint.h5";
-  lpm::io::write_checkpoint(path, identity_of(a_model, text), a.state(), a.elapsed(),
-                            a_model.bonds.state, {});
+  lpm::output::write_checkpoint(path, identity_of(a_model, text), a.state(), a.elapsed(),
+                                a_model.bonds.state, {});
 
   // Resumed in a fresh model and simulation.
   auto b_model = build(text);
   lpm::app::RunOptions b_options = ref_options;
   b_options.output_directory = dir.path / "b";
   lpm::app::Simulation b(b_model, b_options);
-  auto c = lpm::io::read_checkpoint(path);
-  lpm::io::check_compatible(c, identity_of(b_model, text), path);
-  lpm::io::check_bond_states(lpm::app::model_parts(b_model), c.bond_state, path);
+  auto c = lpm::output::read_checkpoint(path);
+  lpm::output::check_compatible(c, identity_of(b_model, text), path);
+  lpm::output::check_bond_states(lpm::app::model_parts(b_model), c.bond_state, path);
   std::copy(c.bond_state.begin(), c.bond_state.end(), b_model.bonds.state.begin());
   b.restore(std::move(c.state));
   b.run();

@@ -27,8 +27,8 @@
 
 namespace fs = std::filesystem;
 using lpm::InputError;
-using lpm::io::H5Reader;
-using lpm::io::H5Writer;
+using lpm::output::H5Reader;
+using lpm::output::H5Writer;
 
 namespace {
 
@@ -139,7 +139,7 @@ void write_foreign_hdf5(const fs::path& p, const char* marker, std::int64_t vers
 }  // namespace
 
 TEST_CASE("xxh64 matches the reference implementation") {
-  using lpm::io::xxh64;
+  using lpm::output::xxh64;
   CHECK(xxh64("", 0) == 0xEF46DB3751D8E999ULL);
   CHECK(xxh64("a", 1) == 0xD24EC4F1A98C6E5BULL);
   CHECK(xxh64("abc", 3) == 0x44BC2CF5AD770999ULL);
@@ -212,7 +212,7 @@ TEST_CASE("every type round-trips bit for bit") {
   }
 
   const H5Reader r(target);
-  CHECK(r.format_version() == lpm::io::kArchiveFormatVersion);
+  CHECK(r.format_version() == lpm::output::kArchiveFormatVersion);
   CHECK(bitwise_equal(r.get_f64("f64"), f64));
   CHECK(bitwise_equal(r.get_f64("f64", f64.size()), f64));
   CHECK(r.get_i64("state/i64") == i64);
@@ -610,7 +610,7 @@ TEST_CASE("throughput of a 100 MB archive" * doctest::test_suite("long")) {
   const auto t2 = clock::now();
   // checksum alone, for reference
   std::uint64_t sink = 0;
-  for (const auto& b : blocks) sink ^= lpm::io::xxh64(b.data(), b.size() * sizeof(double));
+  for (const auto& b : blocks) sink ^= lpm::output::xxh64(b.data(), b.size() * sizeof(double));
   const auto t3 = clock::now();
 
   const double mb = static_cast<double>(fs::file_size(target)) / 1e6;

@@ -31,7 +31,7 @@ std::string scene_with_profiles(const std::string& profiles,
 
 std::string error_of(const std::string& json) {
   try {
-    io::parse_scene(json, "case.json");
+    config::parse_scene(json, "case.json");
   } catch (const InputError& e) {
     return e.what();
   }
@@ -56,19 +56,19 @@ std::vector<std::vector<double>> rows_of(const std::string& csv) {
 }  // namespace
 
 TEST_CASE("profiles parse: lines and planes, with their axes and coordinates") {
-  const auto s = io::parse_scene(
+  const auto s = config::parse_scene(
       scene_with_profiles(R"([{"name": "centre", "line": {"axis": "z", "at": [3.1, 2.0]}},
       {"name": "span.x", "line": {"axis": "x", "at": [1.5, 3.5]}},
       {"name": "net-section", "plane": {"normal": "x", "at": 3}}])"),
       "p.json");
   REQUIRE(s.output.profiles.size() == 3);
-  CHECK(s.output.profiles[0].kind == io::ProfileSpec::Kind::line);
+  CHECK(s.output.profiles[0].kind == config::ProfileSpec::Kind::line);
   CHECK(s.output.profiles[0].axis == 2);
   CHECK(s.output.profiles[0].at == std::array<double, 2>{3.1, 2.0});
   CHECK(s.output.profiles[1].axis == 0);
-  CHECK(s.output.profiles[2].kind == io::ProfileSpec::Kind::plane);
+  CHECK(s.output.profiles[2].kind == config::ProfileSpec::Kind::plane);
   CHECK(s.output.profiles[2].at[0] == 3.0);
-  CHECK(io::parse_scene(scene_with_profiles("[]"), "p.json").output.profiles.empty());
+  CHECK(config::parse_scene(scene_with_profiles("[]"), "p.json").output.profiles.empty());
 }
 
 TEST_CASE("profiles: strict input with clear messages") {
@@ -125,21 +125,21 @@ TEST_CASE(
       {"name": "p", "plane": {"normal": "y", "at": 0.2}}])"));
   const auto& ps = model.particles;
   // (3.1, 2.0): columns x = 2.5 / 3.5 -> 3.5 is nearer; y = 1.5 and 2.5 tie -> the smaller, 1.5.
-  const auto c = io::select_profile(model.scene.output.profiles[0], app::model_parts(model));
+  const auto c = output::select_profile(model.scene.output.profiles[0], app::model_parts(model));
   REQUIRE(c.size() == 4);
   for (std::size_t k = 0; k < c.size(); ++k) {
     CHECK(ps.position[3 * c[k]] == 3.5);
     CHECK(ps.position[3 * c[k] + 1] == 1.5);
     CHECK(ps.position[3 * c[k] + 2] == 0.5 + static_cast<double>(k));
   }
-  const auto x = io::select_profile(model.scene.output.profiles[1], app::model_parts(model));
+  const auto x = output::select_profile(model.scene.output.profiles[1], app::model_parts(model));
   REQUIRE(x.size() == 6);
   for (std::size_t k = 0; k < x.size(); ++k) {
     CHECK(ps.position[3 * x[k]] == 0.5 + static_cast<double>(k));
     CHECK(ps.position[3 * x[k] + 1] == 1.5);
     CHECK(ps.position[3 * x[k] + 2] == 3.5);
   }
-  const auto p = io::select_profile(model.scene.output.profiles[2], app::model_parts(model));
+  const auto p = output::select_profile(model.scene.output.profiles[2], app::model_parts(model));
   REQUIRE(p.size() == 6 * 4);
   for (std::size_t k = 0; k < p.size(); ++k) {
     CHECK(ps.position[3 * p[k] + 1] == 0.5);
@@ -154,7 +154,7 @@ TEST_CASE(
   const auto model = test::model_from(
       scene_with_profiles(R"([{"name": "h", "line": {"axis": "x", "at": [2, 1]}}])",
                           R"(, "cutouts": [{"type": "hole", "center": [3, 2], "radius": 0.8}])"));
-  const auto h = io::select_profile(model.scene.output.profiles[0], app::model_parts(model));
+  const auto h = output::select_profile(model.scene.output.profiles[0], app::model_parts(model));
   CHECK(h.size() == 4);  // x = 2.5 and 3.5 are inside the hole (distance 0.707 < 0.8)
 }
 
@@ -167,7 +167,8 @@ TEST_CASE(
   std::vector<double> u(3 * model.particles.size(), 0.0);
   for (std::size_t p = 0; p < model.particles.size(); ++p)
     u[3 * p] = e * model.particles.position[3 * p];
-  const auto files = io::format_profiles(model.scene.output.profiles, app::model_parts(model), u);
+  const auto files =
+      output::format_profiles(model.scene.output.profiles, app::model_parts(model), u);
   REQUIRE(files.size() == 1);
   CHECK(files[0].first == "c");
   CHECK(files[0].second.rfind("x,y,z,ux,uy,uz,sxx,syy,szz,syz,sxz,sxy,ply\n", 0) == 0);
@@ -185,7 +186,7 @@ TEST_CASE(
   forces::compute_shell_sums(model.view(), u.data(), sums.data());
   forces::virial_stress(model.view(), u.data(), sums.data(), model.particle_volume(),
                         stress.data());
-  const auto c = io::select_profile(model.scene.output.profiles[0], app::model_parts(model));
+  const auto c = output::select_profile(model.scene.output.profiles[0], app::model_parts(model));
   for (std::size_t k = 0; k < c.size(); ++k) {
     for (int s = 0; s < 6; ++s)
       CHECK(rows[k][6 + s] == doctest::Approx(stress[6 * c[k] + s]).epsilon(1e-10));
@@ -195,7 +196,7 @@ TEST_CASE(
   const auto dir =
       std::filesystem::temp_directory_path() / ("lpm_profiles_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
-  CHECK(io::write_profiles(dir, model.scene.output.profiles, app::model_parts(model), u) == 1);
+  CHECK(output::write_profiles(dir, model.scene.output.profiles, app::model_parts(model), u) == 1);
   std::ifstream in(dir / "profiles" / "c.csv");
   std::stringstream text;
   text << in.rdbuf();

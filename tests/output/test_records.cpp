@@ -1,5 +1,5 @@
-// Records declared once (output/record.hpp): io::HistoryRow and app::RunState list every member in
-// their for_each_field, and that list drives history.csv, the checkpoint and the state copies.
+// Records declared once (output/record.hpp): output::HistoryRow and app::RunState list every member
+// in their for_each_field, and that list drives history.csv, the checkpoint and the state copies.
 // These tests fail when a member is added to a record but not to its list (the member count),
 // when a listed field is lost or mixed up on the way (every field carries a value of its own
 // through history.csv, a checkpoint and copy_run_state), and when the checkpoint layout drifts
@@ -30,7 +30,7 @@
 
 namespace fs = std::filesystem;
 using lpm::app::RunState;
-using lpm::io::HistoryRow;
+using lpm::output::HistoryRow;
 
 namespace {
 
@@ -65,13 +65,13 @@ struct Filler {
             std::is_same_v<Record, HistoryRow> ? field.columns.size() * groups : dofs;
         value.clear();
         for (std::size_t k = 0; k < n; ++k) value.push_back(next_double());
-      } else if constexpr (lpm::io::kIsStdArray<T>) {
+      } else if constexpr (lpm::output::kIsStdArray<T>) {
         for (auto& v : value) v = next_int++;
       } else if constexpr (std::is_same_v<T, std::vector<HistoryRow>>) {
         value.resize(rows);
         for (auto& row : value) fill(row);
       } else {
-        static_assert(lpm::io::kUnhandledFieldType<T>);
+        static_assert(lpm::output::kUnhandledFieldType<T>);
       }
     });
   }
@@ -190,13 +190,13 @@ std::string describe_dataset(hid_t file, const std::string& name) {
   return kind;
 }
 
-lpm::io::ModelIdentity identity_for(std::size_t particles, std::size_t groups) {
-  lpm::io::ModelIdentity id;
+lpm::output::ModelIdentity identity_for(std::size_t particles, std::size_t groups) {
+  lpm::output::ModelIdentity id;
   id.version = LPM_VERSION;
   id.title = "records";
   id.config = "records.json";
   id.scene_json = "{}";
-  id.scene_hash = lpm::io::xxh64(id.scene_json.data(), id.scene_json.size());
+  id.scene_hash = lpm::output::xxh64(id.scene_json.data(), id.scene_json.size());
   id.particles = static_cast<std::int64_t>(particles);
   id.bond_ends = 6;
   id.increments = 1000;
@@ -210,20 +210,20 @@ struct Forgetful {
   double forgotten = 0;
   template <class F>
   static constexpr void for_each_field(F&& f) {
-    f(lpm::io::Field<Forgetful, int>{"listed", &Forgetful::listed});
+    f(lpm::output::Field<Forgetful, int>{"listed", &Forgetful::listed});
   }
 };
 
 }  // namespace
 
 TEST_CASE("records: every member of HistoryRow and RunState is in its field list") {
-  CHECK(lpm::io::aggregate_arity<HistoryRow>() == 13);
-  CHECK(lpm::io::field_count<HistoryRow>() == lpm::io::aggregate_arity<HistoryRow>());
-  CHECK(lpm::io::aggregate_arity<RunState>() == 12);
-  CHECK(lpm::io::field_count<RunState>() == lpm::io::aggregate_arity<RunState>());
+  CHECK(lpm::output::aggregate_arity<HistoryRow>() == 13);
+  CHECK(lpm::output::field_count<HistoryRow>() == lpm::output::aggregate_arity<HistoryRow>());
+  CHECK(lpm::output::aggregate_arity<RunState>() == 12);
+  CHECK(lpm::output::field_count<RunState>() == lpm::output::aggregate_arity<RunState>());
   // The count sees a forgotten member (the static_asserts next to the records use it).
-  CHECK(lpm::io::aggregate_arity<Forgetful>() == 2);
-  CHECK(lpm::io::field_count<Forgetful>() == 1);
+  CHECK(lpm::output::aggregate_arity<Forgetful>() == 2);
+  CHECK(lpm::output::field_count<Forgetful>() == 1);
 }
 
 TEST_CASE("records: every HistoryRow field reaches its own history.csv columns") {
@@ -231,8 +231,8 @@ TEST_CASE("records: every HistoryRow field reaches its own history.csv columns")
   HistoryRow row;
   filler.fill(row);
   const std::vector<std::string> groups{"left", "right"};
-  const auto header = lpm::io::history_header(groups);
-  const auto line = lpm::io::history_line(row);
+  const auto header = lpm::output::history_header(groups);
+  const auto line = lpm::output::history_line(row);
   REQUIRE(header.back() == '\n');
   REQUIRE(line.back() == '\n');
   const auto names = split(header.substr(0, header.size() - 1));
@@ -256,13 +256,13 @@ TEST_CASE("records: every HistoryRow field reaches its own history.csv columns")
       } else {
         const double parsed = std::strtod(text.c_str(), nullptr);
         switch (field.csv) {
-          case lpm::io::CsvFormat::exact:
+          case lpm::output::CsvFormat::exact:
             CHECK(same_bits(parsed, v));  // %.17g round-trips
             break;
-          case lpm::io::CsvFormat::scientific:
+          case lpm::output::CsvFormat::scientific:
             CHECK(parsed == doctest::Approx(v).epsilon(1e-6));
             break;
-          case lpm::io::CsvFormat::fixed3:
+          case lpm::output::CsvFormat::fixed3:
             CHECK(std::abs(parsed - v) <= 5e-4 + 1e-12);
             break;
         }
@@ -296,7 +296,7 @@ TEST_CASE("records: every HistoryRow field reaches its own history.csv columns")
   plain.residual = 1.0 / 3;
   plain.wall_seconds = 2.0 / 3;
   plain.broken_by_group = {1, 2, 3, 4};
-  CHECK(lpm::io::history_line(plain) ==
+  CHECK(lpm::output::history_line(plain) ==
         "3,0.10000000000000001,1,2,3,4,5,6,0,0,0,0,3.333333e-01,0,0,0,1,2,3,4,0.667\n");
   CHECK(plain.displacement(0, 2) == 3);
   CHECK(plain.force(0, 0) == 4);
@@ -313,8 +313,8 @@ TEST_CASE("records: every RunState and HistoryRow field round-trips a checkpoint
   const std::vector<std::uint8_t> bonds{0, 1, 1, 0, 0, 1};
   const auto path = dir / "checkpoint.h5";
   const double wall = 1.0 / 7;  // written for state/wall_seconds instead of s.wall_offset
-  lpm::io::write_checkpoint(path, id, s, wall, bonds, {{2, "snapshot_000002.vtu"}});
-  const auto c = lpm::io::read_checkpoint(path);
+  lpm::output::write_checkpoint(path, id, s, wall, bonds, {{2, "snapshot_000002.vtu"}});
+  const auto c = lpm::output::read_checkpoint(path);
   auto expected = s;
   expected.wall_offset = wall;
   CHECK(differences(c.state, expected) == "");
@@ -325,7 +325,7 @@ TEST_CASE("records: every RunState and HistoryRow field round-trips a checkpoint
   // The file has exactly the datasets of layout 1, of the same types and shapes.
   std::vector<std::string> names;
   {
-    const lpm::io::H5Reader reader(path);
+    const lpm::output::H5Reader reader(path);
     names = reader.names();
     CHECK(reader.get_f64("history/group_values").size() == 3 * 6 * filler.groups);
     CHECK(reader.get_i64("history/broken_by_group").size() == 3 * 4);
@@ -347,7 +347,7 @@ TEST_CASE("records: a checkpoint written dataset by dataset as layout 1 describe
   const auto id = identity_for(2, 1);
   const auto path = dir / "v1.h5";
   {
-    lpm::io::H5Writer out(path);
+    lpm::output::H5Writer out(path);
     out.put_string("kind", "lpm-dr run checkpoint");
     out.put_scalar("layout_version", std::int64_t{1});
     out.put_string("identity/version", id.version);
@@ -400,7 +400,7 @@ TEST_CASE("records: a checkpoint written dataset by dataset as layout 1 describe
     out.put_string("vtk/files", "");
     out.commit();
   }
-  const auto c = lpm::io::read_checkpoint(path);
+  const auto c = lpm::output::read_checkpoint(path);
   const auto& s = c.state;
   CHECK(s.increment == 5);
   CHECK(s.lambda == 0.5);

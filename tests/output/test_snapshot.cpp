@@ -87,12 +87,12 @@ TEST_CASE(
     "snapshot: damage, damage by family and broken-bond lines count the particle's own bonds") {
   auto m = lpm::test::model_from(two_ply_scene());
   const std::size_t n = m.particles.size();
-  CHECK(lpm::io::damage(lpm::app::model_parts(m)) == std::vector<double>(n, 0.0));
-  CHECK(lpm::io::broken_bond_lines(lpm::app::model_parts(m)).empty());
+  CHECK(lpm::output::damage(lpm::app::model_parts(m)) == std::vector<double>(n, 0.0));
+  CHECK(lpm::output::broken_bond_lines(lpm::app::model_parts(m)).empty());
   break_some_bonds(m);
-  const auto d = lpm::io::damage(lpm::app::model_parts(m));
-  const auto fam = lpm::io::damage_by_family(lpm::app::model_parts(m));
-  const auto lines = lpm::io::broken_bond_lines(lpm::app::model_parts(m));
+  const auto d = lpm::output::damage(lpm::app::model_parts(m));
+  const auto fam = lpm::output::damage_by_family(lpm::app::model_parts(m));
+  const auto lines = lpm::output::broken_bond_lines(lpm::app::model_parts(m));
   REQUIRE(fam.size() == 4 * n);
   std::size_t broken_pairs = 0;
   bool some_interface = false;
@@ -142,8 +142,8 @@ TEST_CASE(
   const auto view = m.view();
   lpm::forces::compute_shell_sums(view, u.data(), sums.data());
   lpm::forces::virial_stress(view, u.data(), sums.data(), m.particle_volume(), voigt.data());
-  const auto a = lpm::io::stress_vtk_order(lpm::app::model_parts(m), u, nullptr);
-  const auto b = lpm::io::stress_vtk_order(lpm::app::model_parts(m), u, sums.data());
+  const auto a = lpm::output::stress_vtk_order(lpm::app::model_parts(m), u, nullptr);
+  const auto b = lpm::output::stress_vtk_order(lpm::app::model_parts(m), u, sums.data());
   CHECK(a == b);
   for (std::size_t i = 0; i < n; ++i) {
     const double* v = &voigt[6 * i];  // xx yy zz yz xz xy
@@ -167,10 +167,10 @@ TEST_CASE("snapshot: after a run the relaxation's shell sums are those of the co
   std::vector<double> from_relaxation, recomputed;
   lpm::app::RunCallbacks callbacks;
   callbacks.on_increment = [&](const lpm::app::Simulation& s, bool) {
-    from_relaxation = lpm::io::stress_vtk_order(lpm::app::model_parts(m), s.state().displacement,
-                                                s.relaxation().shell_sums().data());
+    from_relaxation = lpm::output::stress_vtk_order(
+        lpm::app::model_parts(m), s.state().displacement, s.relaxation().shell_sums().data());
     recomputed =
-        lpm::io::stress_vtk_order(lpm::app::model_parts(m), s.state().displacement, nullptr);
+        lpm::output::stress_vtk_order(lpm::app::model_parts(m), s.state().displacement, nullptr);
   };
   sim.add_observer(callbacks);
   sim.run();
@@ -187,13 +187,13 @@ TEST_CASE(
   const std::size_t n = m.particles.size();
   const auto u = lpm::test::random_field(3 * n, 1e-3, 11);
 
-  lpm::io::OutputSpec only;
+  lpm::config::OutputSpec only;
   only.fields = {"ply", "displacement"};
   only.broken_bond_lines = false;
-  CHECK(lpm::io::snapshot_array_names(only.fields) ==
+  CHECK(lpm::output::snapshot_array_names(only.fields) ==
         std::vector<std::string>{"displacement", "ply"});
   const auto small = dir.path / "small.vtu";
-  lpm::io::write_snapshot(small, lpm::app::model_parts(m), u, 2, only);
+  lpm::output::write_snapshot(small, lpm::app::model_parts(m), u, 2, only);
   std::ifstream in(small, std::ios::binary);
   std::string header(4096, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header.size()));
@@ -201,12 +201,12 @@ TEST_CASE(
   CHECK(header.find("Name=\"damage\"") == std::string::npos);
   CHECK(header.find("Name=\"stress\"") == std::string::npos);
 
-  lpm::io::OutputSpec all;
+  lpm::config::OutputSpec all;
   all.fields = {"stress", "damage_by_family", "damage", "ply", "displacement"};
   all.broken_bond_lines = true;
-  const auto file = dir.path / lpm::io::snapshot_file_name(7);
+  const auto file = dir.path / lpm::output::snapshot_file_name(7);
   CHECK(file.filename() == "snapshot_000007.vtu");
-  const auto stats = lpm::io::write_snapshot(file, lpm::app::model_parts(m), u, 7, all);
+  const auto stats = lpm::output::write_snapshot(file, lpm::app::model_parts(m), u, 7, all);
   CHECK(stats.bytes == fs::file_size(file));
   if (!have_vtk_reader()) {
     MESSAGE("/usr/bin/python3 cannot import vtk (python3-vtk9): independent read-back skipped");
@@ -223,8 +223,8 @@ TEST_CASE(
   pd["displacement"] = {{"type", "Float64"}, {"components", 3}, {"values", flat(u)}};
   pd["damage"] = {{"type", "Float64"},
                   {"components", 1},
-                  {"values", flat(lpm::io::damage(lpm::app::model_parts(m)))}};
-  const auto fam = lpm::io::damage_by_family(lpm::app::model_parts(m));
+                  {"values", flat(lpm::output::damage(lpm::app::model_parts(m)))}};
+  const auto fam = lpm::output::damage_by_family(lpm::app::model_parts(m));
   const char* names[4] = {"damage_fibre", "damage_matrix", "damage_shear", "damage_interface"};
   for (int g = 0; g < 4; ++g)
     pd[names[g]] = {
@@ -236,7 +236,7 @@ TEST_CASE(
   pd["stress"] = {
       {"type", "Float64"},
       {"components", 6},
-      {"values", flat(lpm::io::stress_vtk_order(lpm::app::model_parts(m), u, nullptr))}};
-  expected["lines"] = lpm::io::broken_bond_lines(lpm::app::model_parts(m));
+      {"values", flat(lpm::output::stress_vtk_order(lpm::app::model_parts(m), u, nullptr))}};
+  expected["lines"] = lpm::output::broken_bond_lines(lpm::app::model_parts(m));
   CHECK(run_reader(file, expected) == 0);
 }

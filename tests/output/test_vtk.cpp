@@ -21,10 +21,10 @@
 #include "lpm/core/error.hpp"
 
 namespace fs = std::filesystem;
-using lpm::io::VtkPointArray;
-using lpm::io::VtkSeries;
-using lpm::io::VtkSnapshot;
-using lpm::io::write_vtu;
+using lpm::output::VtkPointArray;
+using lpm::output::VtkSeries;
+using lpm::output::VtkSnapshot;
+using lpm::output::write_vtu;
 
 namespace {
 
@@ -70,8 +70,8 @@ std::vector<std::string> available_readers() {
   return readers;
 }
 
-/// Run tests/output/read_vtu.py with `reader` on `file` against `expected`; returns its exit status.
-/// `quiet` hides the checker's output (for checks that are meant to find a mismatch).
+/// Run tests/output/read_vtu.py with `reader` on `file` against `expected`; returns its exit
+/// status. `quiet` hides the checker's output (for checks that are meant to find a mismatch).
 int run_reader(const std::string& reader, const fs::path& file, const nlohmann::json& expected,
                bool quiet = false) {
   const fs::path expected_path = fs::path(file).concat(".expected.json");

@@ -26,7 +26,7 @@ inline std::string block_scene(int nx, int ny, const std::string& plies_json,
 }
 
 inline app::Model model_from(const std::string& json) {
-  return app::build_model(io::parse_scene(json, "test.json"));
+  return app::build_model(config::parse_scene(json, "test.json"));
 }
 
 /// A monitor-only boundary (nothing prescribed) for tests that only evaluate forces.

@@ -25,7 +25,7 @@ struct PlyInfo {
 };
 
 struct Model {
-  io::Scene scene;
+  config::Scene scene;
   lattice::Grid grid;
   std::vector<PlyInfo> plies;
   lattice::ParticleStore particles;
@@ -57,7 +57,7 @@ std::size_t estimate_memory_bytes(std::size_t sites);
 std::size_t available_memory_bytes();
 
 /// Build and check the model. Throws InputError with the offending config field.
-Model build_model(const io::Scene& scene);
+Model build_model(const config::Scene& scene);
 
 /// The model's failure data in the narrow form the failure layer takes (failure/failure.hpp).
 failure::FailureInputs failure_inputs(const Model& model);
@@ -67,7 +67,7 @@ std::vector<double> critical_stretches(const Model& model);
 std::vector<double> ply_angles(const Model& model);
 /// The model's parts in the form the writers take (output/model_parts.hpp): references into
 /// `model`, valid while it lives.
-io::ModelParts model_parts(const Model& model);
+output::ModelParts model_parts(const Model& model);
 
 /// Human-readable summary for --validate and the start of a run.
 std::string describe_model(const Model& model);

@@ -58,8 +58,8 @@ class VtkOutput : public RunObserver {
   /// Creates `directory`/vtk (and clears its stale temporaries) when the scene asks for VTK.
   VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet);
   /// After a restart: the .pvd lists the snapshots written up to the checkpoint (those present).
-  void restore_series(const std::vector<io::VtkSeries::Entry>& entries);
-  const std::vector<io::VtkSeries::Entry>& entries() const { return series_.entries(); }
+  void restore_series(const std::vector<output::VtkSeries::Entry>& entries);
+  const std::vector<output::VtkSeries::Entry>& entries() const { return series_.entries(); }
 
   void increment_accepted(const Simulation& sim, bool final) override;
   /// The last state has its snapshot (a restart from a finished run's checkpoint runs no
@@ -72,7 +72,7 @@ class VtkOutput : public RunObserver {
   void snapshot(const Simulation& sim, int done, const double* shell_sums);
 
   const Model& model_;
-  io::VtkSeries series_;
+  output::VtkSeries series_;
   bool quiet_;
   int snapshots_ = 0;
   std::uintmax_t bytes_ = 0;
@@ -84,7 +84,7 @@ class VtkOutput : public RunObserver {
 /// state (the start, or the last accepted increment) after a RunError.
 class CheckpointOutput : public RunObserver {
  public:
-  CheckpointOutput(const Model& model, io::ModelIdentity identity,
+  CheckpointOutput(const Model& model, output::ModelIdentity identity,
                    const std::filesystem::path& directory, bool keep_checkpoints, bool quiet,
                    const VtkOutput& vtk);
 
@@ -111,7 +111,7 @@ class CheckpointOutput : public RunObserver {
   void remember_good_state(const Simulation& sim, bool on_disk);
 
   const Model& model_;
-  io::ModelIdentity identity_;
+  output::ModelIdentity identity_;
   std::filesystem::path directory_, path_;
   bool keep_, quiet_;
   const VtkOutput& vtk_;

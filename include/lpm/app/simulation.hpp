@@ -26,7 +26,7 @@ struct RunOptions {
 };
 
 /// The run state is the record a checkpoint stores (output/run_state.hpp); the driver owns one.
-using io::RunState;
+using output::RunState;
 
 /// Copy every field of `from` into `to` but the history rows (the callers keep those
 /// incrementally); the per-DOF arrays only with `arrays` (otherwise `to`'s are released).
@@ -42,7 +42,7 @@ struct RunSummary {
 };
 
 /// The solver method a config value stands for (`auto`: docs/solvers.md).
-solver::Method solver_method(io::SolverMethod method);
+solver::Method solver_method(config::SolverMethod method);
 
 /// For --validate: which method the run will use and, for the factor methods, the factor's exact
 /// size and cost from its symbolic analysis (the ordering runs; no numeric work), and whether it
@@ -63,7 +63,7 @@ class Simulation {
   RunSummary run();
 
   const RunState& state() const { return state_; }
-  const std::vector<io::HistoryRow>& history() const { return state_.history; }
+  const std::vector<output::HistoryRow>& history() const { return state_.history; }
   const std::vector<double>& displacement() const { return state_.displacement; }
 
   const solver::DynamicRelaxation& relaxation() const { return relaxation_; }
@@ -109,11 +109,11 @@ class Simulation {
   /// Largest |load| of the loaded group: before this step, or in its rows from `history_mark` on.
   double peak_since(std::size_t history_mark) const;
   /// The history row of the current state (no running totals: record_row adds those).
-  io::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
-                         double residual, std::int64_t broken_now) const;
+  output::HistoryRow measure(int increment, double load_factor, std::int64_t iterations,
+                             double residual, std::int64_t broken_now) const;
   /// Append `row` with the running totals (external work, released energy) and its wall time.
-  void record_row(io::HistoryRow row);
-  double loaded_force(const io::HistoryRow& row) const;
+  void record_row(output::HistoryRow row);
+  double loaded_force(const output::HistoryRow& row) const;
   RunSummary summarize() const;
   void progress_line(double load_factor, std::int64_t iterations, double residual, bool final);
   [[noreturn]] void fail_step(const std::string& message);

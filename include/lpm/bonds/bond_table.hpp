@@ -34,7 +34,7 @@ struct BondTable {
 /// bonds whose segment crosses a notch (through the thickness, or where the crossing point lies in
 /// the notch's z range) or a delamination. Rows are sorted by direction (deterministic).
 BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& particles,
-                      const std::vector<io::CutoutSpec>& cutouts);
+                      const std::vector<config::CutoutSpec>& cutouts);
 
 /// Surface correction: a bond end b at particle i (direction d) counts twice when the lattice site
 /// at x_i − ξ_d, the collinear opposite neighbour, is off the specimen or removed by a hole. Under

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace lpm::io {
+namespace lpm::config {
 
 class JsonObject {
  public:
@@ -54,4 +54,4 @@ class JsonObject {
 /// Short human description of a JSON value for error messages ("the string \"abc\"", "null").
 std::string describe(const nlohmann::json& value);
 
-}  // namespace lpm::io
+}  // namespace lpm::config

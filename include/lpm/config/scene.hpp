@@ -8,7 +8,7 @@
 
 #include "lpm/config/specs.hpp"
 
-namespace lpm::io {
+namespace lpm::config {
 
 struct Scene {
   std::filesystem::path source;  // the config file
@@ -44,4 +44,4 @@ Scene load_scene(const std::filesystem::path& config_path);
 /// Same, from text (`source_name` is used in messages and for the default output directory).
 Scene parse_scene(const std::string& text, const std::filesystem::path& source_name);
 
-}  // namespace lpm::io
+}  // namespace lpm::config

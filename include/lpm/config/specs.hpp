@@ -14,7 +14,7 @@
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
 
-namespace lpm::io {
+namespace lpm::config {
 
 enum class Units { SI, mm_N_MPa };
 const char* units_name(Units u);
@@ -151,4 +151,4 @@ struct OutputSpec {
   std::vector<ProfileSpec> profiles;
 };
 
-}  // namespace lpm::io
+}  // namespace lpm::config

@@ -2,28 +2,29 @@
 // Failure criteria as types: one struct per criterion, each in its own file pair under
 // failure/criteria/ with its parse and its critical stretches side by side (docs/architecture.md,
 // "Adding a failure criterion"). The config layer keeps a criterion's JSON block as written
-// (io::CriterionBlock); parse_criterion reads it while the model is built.
+// (config::CriterionBlock); parse_criterion reads it while the model is built.
 #include <concepts>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
+#include "lpm/config/json_reader.hpp"
+#include "lpm/config/specs.hpp"
 #include "lpm/failure/criteria/energy.hpp"
 #include "lpm/failure/criteria/ply_properties.hpp"
 #include "lpm/failure/criteria/strength.hpp"
 #include "lpm/failure/criteria/stretch.hpp"
-#include "lpm/config/json_reader.hpp"
-#include "lpm/config/specs.hpp"
 
 namespace lpm::failure {
 
 /// What every criterion provides: its config name, a strict parse of its block for a ply and for
-/// the interface (io::JsonObject: unknown keys, missing or bad values name the JSON path), and
+/// the interface (config::JsonObject: unknown keys, missing or bad values name the JSON path), and
 /// the critical stretch of a ply's bond family and of an interface bond (normal: along ±z).
 template <class C>
-concept FailureCriterionType = requires(const C c, io::JsonObject& block, const PlyProperties& ply,
-                                        material::Family family, double radius) {
+concept FailureCriterionType = requires(const C c, config::JsonObject& block,
+                                        const PlyProperties& ply, material::Family family,
+                                        double radius) {
   { C::kName } -> std::convertible_to<const char*>;
   { C::parse_ply(block) } -> std::same_as<C>;
   { C::parse_interface(block) } -> std::same_as<C>;
@@ -44,7 +45,7 @@ std::vector<std::string> criterion_names();
 /// The criterion of a block, or none for an absent one. Throws InputError naming the block's JSON
 /// path when the criterion is unknown or missing, a key is unknown or a value is missing or not
 /// positive (docs/config.md "Failure criteria").
-std::optional<Criterion> parse_criterion(const io::CriterionBlock& block, CriterionSite site);
+std::optional<Criterion> parse_criterion(const config::CriterionBlock& block, CriterionSite site);
 
 /// Critical stretch of the bonds of `family` (material frame) in a ply.
 double ply_stretch(const Criterion& c, const PlyProperties& ply, material::Family family,

@@ -44,6 +44,6 @@ struct ParticleStore {
 /// Fill the specimen with sites, skipping those inside holes. Particles are ordered with the
 /// shortest axis varying fastest, so a particle's bond partners are close in memory.
 ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
-                            const std::vector<io::CutoutSpec>& cutouts);
+                            const std::vector<config::CutoutSpec>& cutouts);
 
 }  // namespace lpm::lattice

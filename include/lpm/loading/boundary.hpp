@@ -16,7 +16,7 @@ inline constexpr std::uint8_t kPrescribed = 1;
 struct Group {
   std::string name;
   std::vector<std::int32_t> members;
-  std::array<io::Prescription, 3> prescription{};
+  std::array<config::Prescription, 3> prescription{};
   std::array<double, 3> value{};  // displacement, or the total force the members receive (λ = 1)
   std::array<bool, 3> distributed{};  // force component spread non-uniformly (see applied_force)
 };
@@ -31,7 +31,7 @@ struct Boundary {
 };
 
 /// Particles selected by a region (face layers are counted in lattice layers).
-std::vector<std::int32_t> select_region(const io::RegionSpec& region, const lattice::Grid& grid,
+std::vector<std::int32_t> select_region(const config::RegionSpec& region, const lattice::Grid& grid,
                                         const lattice::ParticleStore& particles);
 
 /// Build the prescriptions. A force component is spread over the members in proportion to the
@@ -41,7 +41,7 @@ std::vector<std::int32_t> select_region(const io::RegionSpec& region, const latt
 /// an empty region, for two groups that prescribe the same component of one particle, for a
 /// profile that sums to ≤ 0 over the members of a force total, and for a traction on a region that
 /// is not one particle layer.
-Boundary make_boundary(const std::vector<io::GroupSpec>& groups, const lattice::Grid& grid,
+Boundary make_boundary(const std::vector<config::GroupSpec>& groups, const lattice::Grid& grid,
                        const lattice::ParticleStore& particles);
 
 }  // namespace lpm::loading

@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-namespace lpm::io {
+namespace lpm::output {
 
 /// Temporary sibling path used while writing `target` (same directory, so rename is atomic).
 std::filesystem::path temporary_path_for(const std::filesystem::path& target);
@@ -21,4 +21,4 @@ void write_file_atomically(const std::filesystem::path& target, std::string_view
 /// `what` (e.g. "output.directory") otherwise.
 void ensure_writable_directory(const std::filesystem::path& directory, const std::string& what);
 
-}  // namespace lpm::io
+}  // namespace lpm::output

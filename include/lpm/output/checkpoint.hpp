@@ -14,7 +14,7 @@
 // output.*, solver.max_iterations), canonicalised (comments dropped, keys sorted, numbers in
 // round-trip form) — stored as text, so a refusal can name the edited keys — and its XXH64.
 //
-// Archive layout (io::H5Writer, every dataset checksummed; checkpoint layout version 1):
+// Archive layout (output::H5Writer, every dataset checksummed; checkpoint layout version 1):
 //   kind = "lpm-dr run checkpoint", layout_version
 //   identity/  version, title, config, scene_json, scene_hash, model_fingerprint,
 //              critical_hash, particles, bond_ends, increments, groups ('\n'-joined names)
@@ -24,7 +24,7 @@
 //              displacement_before): integers and flags int64 scalars, doubles float64 scalars,
 //              arrays float64 of 3·particles
 //   bonds/state
-//   history/   rows, then one array per io::HistoryRow::for_each_field entry (int64 or float64,
+//   history/   rows, then one array per output::HistoryRow::for_each_field entry (int64 or float64,
 //              rows × values per row: group_values 6·groups, broken_by_group 4)
 //   vtk/       times, files: the .pvd entries written up to this state
 // Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 1):
@@ -40,7 +40,7 @@
 #include "lpm/output/run_state.hpp"
 #include "lpm/output/vtk.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 inline constexpr std::int64_t kCheckpointLayoutVersion = 1;
 
@@ -68,8 +68,8 @@ std::uint64_t model_fingerprint(const ModelParts& model);
 std::uint64_t critical_hash(const std::vector<double>& critical);
 
 /// Identity of `model`, built from `scene` and `config_text` (the config file's contents).
-ModelIdentity identify(const Scene& scene, const ModelParts& model, const std::string& config_text,
-                       const std::vector<double>& critical);
+ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
+                       const std::string& config_text, const std::vector<double>& critical);
 
 struct Checkpoint {
   ModelIdentity identity;
@@ -106,4 +106,4 @@ void check_compatible(const Checkpoint& checkpoint, const ModelIdentity& current
 void check_bond_states(const ModelParts& model, std::span<const std::uint8_t> bond_state,
                        const std::filesystem::path& path);
 
-}  // namespace lpm::io
+}  // namespace lpm::output

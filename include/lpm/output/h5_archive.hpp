@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-namespace lpm::io {
+namespace lpm::output {
 
 /// Archive format version written by H5Writer; H5Reader reads versions 1..kArchiveFormatVersion.
 inline constexpr std::int64_t kArchiveFormatVersion = 1;
@@ -123,4 +123,4 @@ class H5Reader {
   std::int64_t format_version_ = 0;
 };
 
-}  // namespace lpm::io
+}  // namespace lpm::output

@@ -9,11 +9,11 @@
 
 #include "lpm/output/record.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
-/// history.csv columns of io::HistoryRow::group_values, per boundary group (after its name).
+/// history.csv columns of output::HistoryRow::group_values, per boundary group (after its name).
 inline constexpr std::string_view kGroupValueColumns[] = {"_ux", "_uy", "_uz", "_fx", "_fy", "_fz"};
-/// history.csv columns of io::HistoryRow::broken_by_group (failure::DamageGroup order).
+/// history.csv columns of output::HistoryRow::broken_by_group (failure::DamageGroup order).
 inline constexpr std::string_view kBrokenByGroupColumns[] = {"broken_fibre", "broken_matrix",
                                                              "broken_shear", "broken_interface"};
 
@@ -80,4 +80,4 @@ static_assert(std::size(kBrokenByGroupColumns) ==
 std::string history_header(const std::vector<std::string>& group_names);
 std::string history_line(const HistoryRow& row);
 
-}  // namespace lpm::io
+}  // namespace lpm::output

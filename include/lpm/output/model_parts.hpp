@@ -10,7 +10,7 @@
 #include "lpm/lattice/lattice.hpp"
 #include "lpm/loading/boundary.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 struct ModelParts {
   const lattice::Grid& grid;
@@ -23,4 +23,4 @@ struct ModelParts {
   std::vector<double> ply_angles;  // degrees per ply (failure::damage_group)
 };
 
-}  // namespace lpm::io
+}  // namespace lpm::output

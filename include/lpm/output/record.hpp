@@ -1,18 +1,18 @@
 #pragma once
-// Records declared once: a record type (io::HistoryRow, io::RunState) lists its fields in one
-// static member function template,
+// Records declared once: a record type (output::HistoryRow, output::RunState) lists its fields in
+// one static member function template,
 //
 //   template <class F> static constexpr void for_each_field(F&& f);
 //
-// that calls `f(io::Field<Record, T>{...})` once per data member, in declaration order. That list
-// drives every place that handles the fields one by one: the history.csv columns
+// that calls `f(output::Field<Record, T>{...})` once per data member, in declaration order. That
+// list drives every place that handles the fields one by one: the history.csv columns
 // (output/history.cpp), the checkpoint's datasets on write and read (output/checkpoint.cpp) and the
 // copies of a run state (app/simulation.cpp, the executable's last good state). Each of those
 // visitors ends in a static_assert, so a field of a type it does not know is a compile error, never
 // a silently skipped field.
 //
 // A data member that is not in the list is a compile error too: next to each record,
-//   static_assert(io::field_count<Record>() == io::aggregate_arity<Record>());
+//   static_assert(output::field_count<Record>() == output::aggregate_arity<Record>());
 // compares the list's length with the number of members the compiler counts in the aggregate.
 #include <array>
 #include <cstddef>
@@ -20,7 +20,7 @@
 #include <string_view>
 #include <utility>
 
-namespace lpm::io {
+namespace lpm::output {
 
 /// How a floating-point field is printed in a CSV file (integers are always plain decimals).
 enum class CsvFormat {
@@ -31,7 +31,7 @@ enum class CsvFormat {
 
 /// One field of a record: its name (checkpoint dataset and CSV column), the member, and for
 /// multi-valued members the names of their columns. A std::array member has one column per
-/// element (`columns` are the full names); a std::vector<double> member of io::HistoryRow holds
+/// element (`columns` are the full names); a std::vector<double> member of output::HistoryRow holds
 /// `columns.size()` values per boundary group (`columns` are suffixes to each group's name).
 template <class Record, class T>
 struct Field {
@@ -86,4 +86,4 @@ inline constexpr bool kIsStdArray<std::array<E, N>> = true;
 template <class T>
 inline constexpr bool kUnhandledFieldType = false;
 
-}  // namespace lpm::io
+}  // namespace lpm::output

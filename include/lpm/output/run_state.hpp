@@ -8,7 +8,7 @@
 #include "lpm/output/history.hpp"
 #include "lpm/output/record.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 /// Everything that evolves during a run (besides the bond states, which live in the bond table).
 /// A checkpoint stores exactly this, taken between increments, so a resumed run repeats the
@@ -27,7 +27,7 @@ struct RunState {
   std::vector<HistoryRow> history;
 
   /// The one list of the fields (output/record.hpp): checkpoint datasets state/<name> (scalars and
-  /// per-DOF arrays) and <name>/ (the history rows, io::HistoryRow's list), the copies of
+  /// per-DOF arrays) and <name>/ (the history rows, output::HistoryRow's list), the copies of
   /// app::Simulation::begin_step/undo_step and of the last good state (app::CheckpointOutput).
   template <class F>
   static constexpr void for_each_field(F&& f) {
@@ -49,4 +49,4 @@ struct RunState {
 static_assert(field_count<RunState>() == aggregate_arity<RunState>(),
               "every RunState member must be listed in RunState::for_each_field");
 
-}  // namespace lpm::io
+}  // namespace lpm::output

@@ -27,7 +27,7 @@
 #include "lpm/output/model_parts.hpp"
 #include "lpm/output/vtk.hpp"
 
-namespace lpm::io {
+namespace lpm::output {
 
 /// Current positions: reference position + displacement, 3 per particle.
 std::vector<double> current_positions(const ModelParts& model,
@@ -60,9 +60,9 @@ struct SnapshotStats {
 /// for stress_vtk_order (only used when "stress" is asked for).
 SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts& model,
                              std::span<const double> displacement, double time,
-                             const OutputSpec& output, const double* shell_sums = nullptr);
+                             const config::OutputSpec& output, const double* shell_sums = nullptr);
 
 /// File name of the snapshot of `increment`: snapshot_NNNNNN.vtu (six digits, more if needed).
 std::string snapshot_file_name(int increment);
 
-}  // namespace lpm::io
+}  // namespace lpm::output

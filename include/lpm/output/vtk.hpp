@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-namespace lpm::io {
+namespace lpm::output {
 
 /// One point-data array: `components * num_points` values of `type`, tightly packed, tuple-major.
 /// Components: 1 (scalar), 3 (vector), 6 (symmetric tensor xx,yy,zz,xy,yz,xz, VTK's order) or
@@ -74,4 +74,4 @@ class VtkSeries {
   std::vector<Entry> entries_;
 };
 
-}  // namespace lpm::io
+}  // namespace lpm::output

@@ -28,7 +28,7 @@ double energy_stretch(const material::SpringConstants& s, int normal_axis, doubl
   return std::sqrt(4.0 * Gc / k_sum);
 }
 
-EnergyCriterion parse(io::JsonObject& f) {
+EnergyCriterion parse(config::JsonObject& f) {
   EnergyCriterion c;
   c.G1c = f.positive("G1c");
   c.G2c = f.positive("G2c", c.G1c);
@@ -37,11 +37,11 @@ EnergyCriterion parse(io::JsonObject& f) {
 
 }  // namespace
 
-EnergyCriterion EnergyCriterion::parse_ply(io::JsonObject& f) {
+EnergyCriterion EnergyCriterion::parse_ply(config::JsonObject& f) {
   return parse(f);
 }
 
-EnergyCriterion EnergyCriterion::parse_interface(io::JsonObject& f) {
+EnergyCriterion EnergyCriterion::parse_interface(config::JsonObject& f) {
   return parse(f);
 }
 

@@ -4,7 +4,7 @@ namespace lpm::failure {
 
 using material::Family;
 
-StrengthCriterion StrengthCriterion::parse_ply(io::JsonObject& f) {
+StrengthCriterion StrengthCriterion::parse_ply(config::JsonObject& f) {
   StrengthCriterion c;
   c.Xt = f.positive("Xt");
   c.Yt = f.positive("Yt");
@@ -15,7 +15,7 @@ StrengthCriterion StrengthCriterion::parse_ply(io::JsonObject& f) {
   return c;
 }
 
-StrengthCriterion StrengthCriterion::parse_interface(io::JsonObject& f) {
+StrengthCriterion StrengthCriterion::parse_interface(config::JsonObject& f) {
   StrengthCriterion c;
   c.Zt = f.positive("Zt");
   c.S13 = f.positive("S13");

@@ -4,7 +4,7 @@ namespace lpm::failure {
 
 using material::Family;
 
-StretchCriterion StretchCriterion::parse_ply(io::JsonObject& f) {
+StretchCriterion StretchCriterion::parse_ply(config::JsonObject& f) {
   StretchCriterion c;
   c.fibre = f.positive("fibre");
   c.transverse = f.positive("transverse");
@@ -12,7 +12,7 @@ StretchCriterion StretchCriterion::parse_ply(io::JsonObject& f) {
   return c;
 }
 
-StretchCriterion StretchCriterion::parse_interface(io::JsonObject& f) {
+StretchCriterion StretchCriterion::parse_interface(config::JsonObject& f) {
   StretchCriterion c;
   c.transverse = f.positive("transverse");
   c.shear = f.positive("shear", c.transverse);

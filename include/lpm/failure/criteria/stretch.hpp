@@ -1,8 +1,8 @@
 #pragma once
 // Stretch criterion: the critical stretches are given directly, per family group. Config keys:
 // docs/config.md "Failure criteria".
-#include "lpm/failure/criteria/ply_properties.hpp"
 #include "lpm/config/json_reader.hpp"
+#include "lpm/failure/criteria/ply_properties.hpp"
 
 namespace lpm::failure {
 
@@ -12,8 +12,8 @@ struct StretchCriterion {
   // bonds), shear (inclined; defaults to transverse).
   double fibre = 0, transverse = 0, shear = 0;
 
-  static StretchCriterion parse_ply(io::JsonObject& block);
-  static StretchCriterion parse_interface(io::JsonObject& block);
+  static StretchCriterion parse_ply(config::JsonObject& block);
+  static StretchCriterion parse_interface(config::JsonObject& block);
   double ply_stretch(const PlyProperties& ply, material::Family family, double radius) const;
   double interface_stretch(const PlyProperties& i, const PlyProperties& j, bool normal,
                            double radius) const;
