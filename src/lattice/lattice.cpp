@@ -35,18 +35,18 @@ int whole_spacings(double extent, double spacing, const std::string& what) {
   return static_cast<int>(rounded);
 }
 
-Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
-               std::vector<std::string>& warnings) {
+Grid make_grid(double radius, double length, double width, const std::vector<double>& ply_thickness,
+               std::vector<PlyLayers>& plies, std::vector<std::string>& warnings) {
   Grid grid;
-  grid.radius = scene.radius;
+  grid.radius = radius;
   const double h = grid.spacing();
-  grid.nx = whole_spacings(scene.length, h, "specimen.length");
-  grid.ny = whole_spacings(scene.width, h, "specimen.width");
+  grid.nx = whole_spacings(length, h, "specimen.length");
+  grid.ny = whole_spacings(width, h, "specimen.width");
   plies.clear();
   int layer = 0;
-  for (std::size_t p = 0; p < scene.plies.size(); ++p) {
+  for (std::size_t p = 0; p < ply_thickness.size(); ++p) {
     const std::string what = "laminate.plies[" + std::to_string(p) + "].thickness";
-    const int n = whole_spacings(scene.plies[p].thickness, h, what);
+    const int n = whole_spacings(ply_thickness[p], h, what);
     if (n < 4) {
       warnings.push_back(what + ": only " + std::to_string(n) +
                          " particle layer(s) through the ply; through-thickness stresses need >= 4 "
@@ -61,7 +61,8 @@ Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
           "larger lattice.radius");
     }
   }
-  if (scene.plies.size() > 255) throw InputError("laminate.plies: at most 255 plies are supported");
+  if (ply_thickness.size() > 255)
+    throw InputError("laminate.plies: at most 255 plies are supported");
   grid.nz = layer;
   // nx·ny·nz must not wrap around in the std::size_t products the callers form.
   if (const double sites = static_cast<double>(grid.nx) * grid.ny * grid.nz; sites > 1e15) {
@@ -76,14 +77,14 @@ Grid make_grid(const io::Scene& scene, std::vector<PlyLayers>& plies,
 }
 
 namespace {
-bool inside_hole(const io::CutoutSpec& c, double x, double y) {
+bool inside_hole(const config::CutoutSpec& c, double x, double y) {
   const double dx = x - c.center[0], dy = y - c.center[1];
   return dx * dx + dy * dy < c.radius * c.radius;
 }
 }  // namespace
 
 ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
-                            const std::vector<io::CutoutSpec>& cutouts) {
+                            const std::vector<config::CutoutSpec>& cutouts) {
   std::vector<std::uint8_t> ply_of_layer(static_cast<std::size_t>(grid.nz));
   for (std::size_t p = 0; p < plies.size(); ++p)
     for (int k = 0; k < plies[p].num_layers; ++k)
@@ -108,7 +109,7 @@ ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plie
                      z = grid.coordinate(idx[2]);
         bool removed = false;
         for (const auto& c : cutouts)
-          if (c.kind == io::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;
+          if (c.kind == config::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;
         if (removed) continue;
         store.site.insert(store.site.end(), {idx[0], idx[1], idx[2]});
         store.position.insert(store.position.end(), {x, y, z});

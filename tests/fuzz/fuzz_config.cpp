@@ -18,8 +18,9 @@
 #include <vector>
 
 #include "lpm/app/model.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/failure/criterion.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace {
@@ -323,11 +324,20 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    const lpm::io::Scene scene = lpm::io::parse_scene(text, "fuzz.json");
+    const lpm::config::Scene scene = lpm::config::parse_scene(text, "fuzz.json");
+    // build_model parses the failure criteria (failure/criterion.hpp); parse them here as well so
+    // that scenes too large to build still feed that parser.
+    for (const auto& m : scene.materials)
+      (void)lpm::failure::parse_criterion(m.failure, lpm::failure::CriterionSite::ply);
+    (void)lpm::failure::parse_criterion(scene.interface_failure,
+                                        lpm::failure::CriterionSite::interface);
     // The same grid build_model starts from (make_grid does its own range checks).
     std::vector<lpm::lattice::PlyLayers> layers;
     std::vector<std::string> warnings;
-    const lpm::lattice::Grid grid = lpm::lattice::make_grid(scene, layers, warnings);
+    std::vector<double> ply_thickness;
+    for (const auto& ply : scene.plies) ply_thickness.push_back(ply.thickness);
+    const lpm::lattice::Grid grid = lpm::lattice::make_grid(scene.radius, scene.length, scene.width,
+                                                            ply_thickness, layers, warnings);
     const double sites = static_cast<double>(grid.nx) * grid.ny * grid.nz;
     if (sites > kMaxBuiltSites && sites <= kMustRefuseSites) return 0;
     const lpm::app::Model model = lpm::app::build_model(scene);

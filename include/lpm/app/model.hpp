@@ -1,16 +1,18 @@
 #pragma once
 // The model built from a scene: lattice, plies, bonds, constants, boundary prescriptions.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "lpm/bonds/bond_table.hpp"
+#include "lpm/config/scene.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/forces/forces.hpp"
-#include "lpm/io/scene.hpp"
 #include "lpm/lattice/lattice.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/material/orthotropic.hpp"
 #include "lpm/material/spring_constants.hpp"
+#include "lpm/output/model_parts.hpp"
 
 namespace lpm::app {
 
@@ -23,7 +25,7 @@ struct PlyInfo {
 };
 
 struct Model {
-  io::Scene scene;
+  config::Scene scene;
   lattice::Grid grid;
   std::vector<PlyInfo> plies;
   lattice::ParticleStore particles;
@@ -34,6 +36,10 @@ struct Model {
       no_fail;  // per particle: 1 = inside a failure.no_fail region (or empty)
   std::vector<std::string> warnings;
   forces::ContactSet contact;  // crack-face contact pairs (empty unless scene.contact)
+  // Failure criterion of each scene material (none if it gives none) and of the interface, read
+  // from the scene's blocks (failure/criterion.hpp).
+  std::vector<std::optional<failure::Criterion>> material_criteria;
+  std::optional<failure::Criterion> interface_criterion;
 
   double particle_volume() const { return 8.0 * grid.radius * grid.radius * grid.radius; }
   forces::LatticeView view() const {
@@ -51,7 +57,7 @@ std::size_t estimate_memory_bytes(std::size_t sites);
 std::size_t available_memory_bytes();
 
 /// Build and check the model. Throws InputError with the offending config field.
-Model build_model(const io::Scene& scene);
+Model build_model(const config::Scene& scene);
 
 /// The model's failure data in the narrow form the failure layer takes (failure/failure.hpp).
 failure::FailureInputs failure_inputs(const Model& model);
@@ -59,6 +65,9 @@ failure::FailureInputs failure_inputs(const Model& model);
 std::vector<double> critical_stretches(const Model& model);
 /// Ply angle (degrees) per ply, for failure::damage_group.
 std::vector<double> ply_angles(const Model& model);
+/// The model's parts in the form the writers take (output/model_parts.hpp): references into
+/// `model`, valid while it lives.
+output::ModelParts model_parts(const Model& model);
 
 /// Human-readable summary for --validate and the start of a run.
 std::string describe_model(const Model& model);

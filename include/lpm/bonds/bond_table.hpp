@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "lpm/bonds/directions.hpp"
-#include "lpm/io/scene.hpp"
+#include "lpm/config/specs.hpp"
 #include "lpm/lattice/lattice.hpp"
 
 namespace lpm::bonds {
@@ -34,7 +34,7 @@ struct BondTable {
 /// bonds whose segment crosses a notch (through the thickness, or where the crossing point lies in
 /// the notch's z range) or a delamination. Rows are sorted by direction (deterministic).
 BondTable build_bonds(const lattice::Grid& grid, const lattice::ParticleStore& particles,
-                      const std::vector<io::CutoutSpec>& cutouts);
+                      const std::vector<config::CutoutSpec>& cutouts);
 
 /// Surface correction: a bond end b at particle i (direction d) counts twice when the lattice site
 /// at x_i − ξ_d, the collinear opposite neighbour, is off the specimen or removed by a hole. Under
@@ -51,8 +51,8 @@ void apply_surface_correction(BondTable& bonds, const lattice::Grid& grid,
 /// Number of bonds (pairs) a notch removes, for the summary.
 std::size_t count_pairs(const BondTable& bonds);
 
-/// Per-ply constants by direction: k[ply * 18 + d], T[ply * 18 + d] (docs/theory.md §5: each bond end
-/// uses its own particle's ply). Rest length per shell.
+/// Per-ply constants by direction: k[ply * 18 + d], T[ply * 18 + d] (docs/theory.md §5: each bond
+/// end uses its own particle's ply). Rest length per shell.
 struct BondConstants {
   int num_plies = 0;
   std::vector<double> k, T;

@@ -1,0 +1,499 @@
+#include "lpm/output/checkpoint.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <type_traits>
+
+#include "lpm/core/error.hpp"
+#include "lpm/output/h5_archive.hpp"
+
+namespace lpm::output {
+
+namespace {
+
+constexpr const char* kKind = "lpm-dr run checkpoint";
+
+std::string quoted(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
+
+std::string join(const std::vector<std::string>& parts) {
+  std::string s;
+  for (std::size_t i = 0; i < parts.size(); ++i) s += (i ? "\n" : "") + parts[i];
+  return s;
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> parts;
+  if (s.empty()) return parts;
+  std::size_t begin = 0;
+  for (;;) {
+    const auto end = s.find('\n', begin);
+    parts.push_back(s.substr(begin, end == std::string::npos ? std::string::npos : end - begin));
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return parts;
+}
+
+/// Incremental XXH64 over several arrays: hash each array, then hash the list of hashes.
+class Fingerprint {
+ public:
+  template <class T>
+  void add(const std::vector<T>& v) {
+    hashes_.push_back(v.size());
+    hashes_.push_back(xxh64(v.data(), v.size() * sizeof(T)));
+  }
+  void add_bytes(const void* data, std::size_t size) {
+    hashes_.push_back(size);
+    hashes_.push_back(xxh64(data, size));
+  }
+  std::uint64_t value() const {
+    return xxh64(hashes_.data(), hashes_.size() * sizeof(std::uint64_t));
+  }
+
+ private:
+  std::vector<std::uint64_t> hashes_;
+};
+
+std::uint64_t get_u64_scalar(const H5Reader& in, const std::string& name) {
+  return in.get_u64(name, 1)[0];
+}
+
+// The archive type of a field's values (output/record.hpp lists the fields): float64 for floating
+// point, int64 for integers and flags.
+template <class T>
+using Stored = std::conditional_t<std::is_floating_point_v<T>, double, std::int64_t>;
+
+template <class T>
+using FieldType = typename std::decay_t<T>::value_type;
+
+// The element type of a field: itself for a scalar, the element of an array or vector.
+template <class T>
+struct Element {
+  using type = T;
+};
+template <class E, class A>
+struct Element<std::vector<E, A>> {
+  using type = E;
+};
+template <class E, std::size_t N>
+struct Element<std::array<E, N>> {
+  using type = E;
+};
+
+// A member that holds rows of another record (RunState::history).
+template <class T>
+inline constexpr bool kIsRows = false;
+template <class Row>
+inline constexpr bool kIsRows<std::vector<Row>> = std::is_class_v<Row>;
+
+template <class S>
+std::vector<S> get_stored(const H5Reader& in, const std::string& name, std::size_t count) {
+  if constexpr (std::is_same_v<S, double>)
+    return in.get_f64(name, count);
+  else
+    return in.get_i64(name, count);
+}
+
+// A stored value into the field's type; InputError (`where`: the file) if it does not fit.
+template <class T, class S>
+T from_stored(S value, const std::string& name, const std::string& where) {
+  if constexpr (std::is_same_v<T, S>) {
+    return value;
+  } else if constexpr (std::is_same_v<T, bool>) {
+    return value != 0;
+  } else {
+    static_assert(std::is_integral_v<T> && std::is_same_v<S, std::int64_t>);
+    if (value < std::numeric_limits<T>::min() || value > std::numeric_limits<T>::max())
+      throw InputError(where + ": " + name + " " + std::to_string(value) + " is out of range");
+    return static_cast<T>(value);
+  }
+}
+
+// Rows of a record (Row::for_each_field), one dataset per field: <group>rows, then
+// <group><field> with rows × (values per row) entries, row after row.
+template <class Row>
+void put_rows(H5Writer& out, const std::string& group, const std::vector<Row>& rows) {
+  out.put_scalar(group + "rows", static_cast<std::int64_t>(rows.size()));
+  Row::for_each_field([&](const auto& field) {
+    using T = FieldType<decltype(field)>;
+    const std::string name = group + std::string(field.name);
+    if constexpr (std::is_arithmetic_v<T>) {
+      std::vector<Stored<T>> column(rows.size());
+      for (std::size_t r = 0; r < rows.size(); ++r)
+        column[r] = static_cast<Stored<T>>(rows[r].*field.member);
+      out.put(name, std::span<const Stored<T>>(column));
+    } else if constexpr (std::is_same_v<T, std::vector<double>> || kIsStdArray<T>) {
+      using S = Stored<typename T::value_type>;
+      std::vector<S> column;
+      for (const auto& row : rows)
+        for (const auto v : row.*field.member) column.push_back(static_cast<S>(v));
+      out.put(name, std::span<const S>(column));
+    } else {
+      static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
+    }
+  });
+}
+
+// The inverse of put_rows for `rows` rows; a std::vector<double> field holds columns.size()
+// values per boundary group (`groups` of them). InputError for a dataset of another length.
+template <class Row>
+std::vector<Row> get_rows(const H5Reader& in, const std::string& group, std::size_t rows,
+                          std::size_t groups, const std::string& where) {
+  std::vector<Row> out;
+  Row::for_each_field([&](const auto& field) {
+    using T = FieldType<decltype(field)>;
+    const std::string name = group + std::string(field.name);
+    std::size_t width = 1;
+    if constexpr (std::is_same_v<T, std::vector<double>>) width = field.columns.size() * groups;
+    if constexpr (kIsStdArray<T>) width = std::tuple_size_v<T>;
+    using S = Stored<typename Element<T>::type>;
+    const auto column = get_stored<S>(in, name, rows * width);
+    out.resize(
+        rows);  // after the first dataset of the right length: no allocation from a bad count
+    for (std::size_t r = 0; r < rows; ++r) {
+      auto& value = out[r].*field.member;
+      const auto first = column.begin() + static_cast<std::ptrdiff_t>(r * width);
+      if constexpr (std::is_arithmetic_v<T>) {
+        value = from_stored<T>(*first, name, where);
+      } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+        value.assign(first, first + static_cast<std::ptrdiff_t>(width));
+      } else if constexpr (kIsStdArray<T>) {
+        for (std::size_t k = 0; k < width; ++k)
+          value[k] = from_stored<typename T::value_type>(first[k], name, where);
+      } else {
+        static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
+      }
+    }
+  });
+  return out;
+}
+
+}  // namespace
+
+std::string model_defining_json(const std::string& config_text, const std::string& file) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(config_text, nullptr, /*allow_exceptions=*/true,
+                              /*ignore_comments=*/true);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file + ": malformed JSON: " + e.what());
+  }
+  if (j.is_object()) {
+    j.erase("title");
+    j.erase("output");
+    if (auto s = j.find("solver"); s != j.end() && s->is_object()) {
+      s->erase("max_iterations");
+      if (s->empty()) j.erase(s);
+    }
+  }
+  return j.dump();  // nlohmann::json keeps object keys sorted; numbers round-trip
+}
+
+std::uint64_t model_fingerprint(const ModelParts& m) {
+  Fingerprint f;
+  const int grid[3] = {m.grid.nx, m.grid.ny, m.grid.nz};
+  f.add_bytes(grid, sizeof grid);
+  f.add_bytes(&m.grid.radius, sizeof m.grid.radius);
+  f.add(m.particles.site);
+  f.add(m.particles.position);
+  f.add(m.particles.ply);
+  f.add(m.bonds.row_begin);
+  f.add(m.bonds.neighbour);
+  f.add(m.bonds.direction);
+  if (!m.bonds.weight.empty()) f.add(m.bonds.weight);  // surface correction (absent = none)
+  f.add(m.constants.k);
+  f.add(m.constants.T);
+  f.add_bytes(m.constants.rest_length, sizeof m.constants.rest_length);
+  f.add(m.boundary.dof_kind);
+  f.add(m.boundary.prescribed_displacement);
+  f.add(m.boundary.applied_force);
+  for (const auto& g : m.boundary.groups) {
+    f.add_bytes(g.name.data(), g.name.size());
+    f.add(g.members);
+    f.add_bytes(g.prescription.data(), sizeof g.prescription);
+    f.add_bytes(g.value.data(), sizeof g.value);
+  }
+  return f.value();
+}
+
+std::uint64_t critical_hash(const std::vector<double>& critical) {
+  if (critical.empty()) return 0;
+  return xxh64(critical.data(), critical.size() * sizeof(double));
+}
+
+ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
+                       const std::string& config_text, const std::vector<double>& critical) {
+  ModelIdentity id;
+  id.version = LPM_VERSION;
+  id.title = scene.title;
+  id.config = scene.source.string();
+  id.scene_json = model_defining_json(config_text, id.config);
+  id.scene_hash = xxh64(id.scene_json.data(), id.scene_json.size());
+  id.model_fingerprint = model_fingerprint(model);
+  id.critical_hash = critical_hash(critical);
+  id.particles = static_cast<std::int64_t>(model.particles.size());
+  id.bond_ends = static_cast<std::int64_t>(model.bonds.num_bond_ends());
+  id.increments = scene.increments;
+  for (const auto& g : model.boundary.groups) id.groups.push_back(g.name);
+  return id;
+}
+
+CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelIdentity& id,
+                                 const RunState& s, double wall_seconds,
+                                 std::span<const std::uint8_t> bond_state,
+                                 const std::vector<VtkSeries::Entry>& vtk_entries) {
+  const auto start = std::chrono::steady_clock::now();
+  H5Writer out(path);
+  out.put_string("kind", kKind);
+  out.put_scalar("layout_version", kCheckpointLayoutVersion);
+
+  out.put_string("identity/version", id.version);
+  out.put_string("identity/title", id.title);
+  out.put_string("identity/config", id.config);
+  out.put_string("identity/scene_json", id.scene_json);
+  const std::uint64_t hashes[3] = {id.scene_hash, id.model_fingerprint, id.critical_hash};
+  out.put("identity/scene_hash", std::span<const std::uint64_t>(hashes, 1));
+  out.put("identity/model_fingerprint", std::span<const std::uint64_t>(hashes + 1, 1));
+  out.put("identity/critical_hash", std::span<const std::uint64_t>(hashes + 2, 1));
+  out.put_scalar("identity/particles", id.particles);
+  out.put_scalar("identity/bond_ends", id.bond_ends);
+  out.put_scalar("identity/increments", id.increments);
+  out.put_string("identity/groups", join(id.groups));
+
+  // The run state (RunState::for_each_field): scalars and per-DOF arrays, the bond states,
+  // then the history rows.
+  RunState::for_each_field([&](const auto& field) {
+    using T = FieldType<decltype(field)>;
+    const std::string name = "state/" + std::string(field.name);
+    const auto& value = s.*field.member;
+    if constexpr (std::is_floating_point_v<T>) {
+      out.put_scalar(name, field.member == &RunState::wall_offset ? wall_seconds : value);
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      out.put_scalar(name, static_cast<std::int64_t>(value));
+    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+      out.put(name, std::span<const double>(value));
+    } else if constexpr (!kIsRows<T>) {
+      static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
+    }
+  });
+  out.put("bonds/state", bond_state);
+  RunState::for_each_field([&](const auto& field) {
+    if constexpr (kIsRows<FieldType<decltype(field)>>)
+      put_rows(out, std::string(field.name) + "/", s.*field.member);
+  });
+
+  std::vector<double> times;
+  std::vector<std::string> files;
+  for (const auto& [t, f] : vtk_entries) {
+    times.push_back(t);
+    files.push_back(f);
+  }
+  out.put("vtk/times", std::span<const double>(times));
+  out.put_string("vtk/files", join(files));
+  out.commit();
+
+  CheckpointStats stats;
+  std::error_code ec;
+  stats.bytes = std::filesystem::file_size(path, ec);
+  if (ec) stats.bytes = 0;
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+Checkpoint read_checkpoint(const std::filesystem::path& path) {
+  const H5Reader in(path);  // InputError: missing, not HDF5, truncated, damaged, no marker
+  const std::string where = "checkpoint " + quoted(path);
+  auto bad = [&](const std::string& what) { return InputError(where + ": " + what); };
+  if (!in.has("kind") || in.get_string("kind") != kKind)
+    throw bad("not an lpm-dr run checkpoint (an lpm-dr archive of another kind)");
+  const auto layout = in.scalar_i64("layout_version");
+  if (layout < 1 || layout > kCheckpointLayoutVersion)
+    throw bad("checkpoint layout version " + std::to_string(layout) +
+              " is not supported (this lpm-dr reads 1.." +
+              std::to_string(kCheckpointLayoutVersion) + ")");
+
+  Checkpoint c;
+  auto& id = c.identity;
+  id.version = in.get_string("identity/version");
+  id.title = in.get_string("identity/title");
+  id.config = in.get_string("identity/config");
+  id.scene_json = in.get_string("identity/scene_json");
+  id.scene_hash = get_u64_scalar(in, "identity/scene_hash");
+  id.model_fingerprint = get_u64_scalar(in, "identity/model_fingerprint");
+  id.critical_hash = get_u64_scalar(in, "identity/critical_hash");
+  id.particles = in.scalar_i64("identity/particles");
+  id.bond_ends = in.scalar_i64("identity/bond_ends");
+  id.increments = in.scalar_i64("identity/increments");
+  id.groups = split(in.get_string("identity/groups"));
+  if (xxh64(id.scene_json.data(), id.scene_json.size()) != id.scene_hash)
+    throw bad("the stored scene does not match its hash (damaged or forged)");
+  if (id.particles < 1 || id.bond_ends < 0 || id.increments < 1)
+    throw bad("implausible particle/bond/increment counts");
+
+  auto& s = c.state;
+  const auto dofs = 3 * static_cast<std::size_t>(id.particles);
+  RunState::for_each_field([&](const auto& field) {
+    using T = FieldType<decltype(field)>;
+    const std::string name = "state/" + std::string(field.name);
+    auto& value = s.*field.member;
+    if constexpr (std::is_floating_point_v<T>) {
+      value = in.scalar_f64(name);
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      value = from_stored<T>(in.scalar_i64(name), name, where);
+    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+      value = in.get_f64(name, dofs);
+    } else if constexpr (!kIsRows<T>) {
+      static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
+    }
+  });
+  if (s.increment < 1 || s.increment > id.increments + 1)
+    throw bad("state/increment " + std::to_string(s.increment) + " is outside 1.." +
+              std::to_string(id.increments + 1));
+  if (s.cut_level < 0 || s.cut_level > 62)
+    throw bad("state/cut_level " + std::to_string(s.cut_level) + " is out of range");
+  if (!(s.lambda >= 0 && s.lambda <= 1 && s.lambda_before >= 0 && s.lambda_before <= s.lambda))
+    throw bad("the stored load factors are out of range");
+  c.bond_state = in.get_u8("bonds/state", static_cast<std::size_t>(id.bond_ends));
+
+  RunState::for_each_field([&](const auto& field) {
+    using T = FieldType<decltype(field)>;
+    if constexpr (kIsRows<T>) {
+      const std::string group = std::string(field.name) + "/";
+      const auto rows = in.scalar_i64(group + "rows");
+      if (rows < 0) throw bad("negative " + std::string(field.name) + " row count");
+      s.*field.member = get_rows<typename T::value_type>(in, group, static_cast<std::size_t>(rows),
+                                                         id.groups.size(), where);
+    }
+  });
+  for (std::size_t r = 0; r < s.history.size(); ++r)
+    if (s.history[r].increment < 1 || s.history[r].increment > id.increments)
+      throw bad("history row " + std::to_string(r + 1) + " has increment " +
+                std::to_string(s.history[r].increment));
+
+  const auto times = in.get_f64("vtk/times");
+  const auto files = split(in.get_string("vtk/files"));
+  if (files.size() != times.size()) throw bad("vtk/times and vtk/files differ in length");
+  for (std::size_t k = 0; k < times.size(); ++k) c.vtk_entries.emplace_back(times[k], files[k]);
+  return c;
+}
+
+namespace {
+std::string describe_value(const nlohmann::json& j) {
+  std::string s = j.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+/// Human-readable list of what differs between two model-defining configs.
+std::string scene_differences(const std::string& before_text, const std::string& after_text) {
+  const auto before = nlohmann::json::parse(before_text, nullptr, false);
+  const auto after = nlohmann::json::parse(after_text, nullptr, false);
+  if (before.is_discarded() || after.is_discarded()) return "the model-defining config differs";
+  const auto patch = nlohmann::json::diff(before, after);
+  std::ostringstream out;
+  std::size_t shown = 0;
+  for (const auto& op : patch) {
+    if (shown == 4) {
+      out << "; and " << patch.size() - shown << " more";
+      break;
+    }
+    const std::string pointer = op.value("path", "");
+    std::string key = pointer.empty() ? "(root)" : pointer.substr(1);
+    for (auto& ch : key)
+      if (ch == '/') ch = '.';
+    if (shown++) out << "; ";
+    const std::string o = op.value("op", "");
+    auto before_value = [&]() -> std::string {
+      try {
+        return describe_value(before.at(nlohmann::json::json_pointer(pointer)));
+      } catch (const nlohmann::json::exception&) {
+        return "?";
+      }
+    };
+    const std::string after_value = op.contains("value") ? describe_value(op["value"]) : "?";
+    const bool appended = key.size() >= 2 && key.compare(key.size() - 2, 2, ".-") == 0;
+    if (appended) key.resize(key.size() - 2);
+    if (appended && o == "add") {
+      out << "an entry was added to " << key << " (" << after_value << ")";
+    } else if (o == "replace") {
+      out << key << " changed from " << before_value() << " to " << after_value;
+    } else if (o == "add") {
+      out << key << " was added (" << after_value << ")";
+    } else if (o == "remove") {
+      out << key << " was removed (was " << before_value() << ")";
+    } else {
+      out << key << " differs";
+    }
+  }
+  return out.str();
+}
+}  // namespace
+
+void check_compatible(const Checkpoint& c, const ModelIdentity& now,
+                      const std::filesystem::path& path) {
+  const auto& was = c.identity;
+  const std::string where = "checkpoint " + quoted(path);
+  if (was.version != now.version)
+    throw InputError(where + " was written by lpm-dr " + was.version + "; this is lpm-dr " +
+                     now.version +
+                     ": a resumed run is only bitwise identical with the same program version");
+  if (was.scene_hash != now.scene_hash) {
+    const auto stem = [](const std::string& p) {
+      return std::filesystem::path(p).filename().string();
+    };
+    const std::string differences = scene_differences(was.scene_json, now.scene_json);
+    if (was.title != now.title || stem(was.config) != stem(now.config)) {
+      throw InputError(where + " belongs to a different scene: it was written for '" + was.title +
+                       "' (" + was.config + ", " + std::to_string(was.particles) + " particles, " +
+                       std::to_string(was.bond_ends / 2) + " bonds), not for '" + now.title +
+                       "' (" + now.config + ", " + std::to_string(now.particles) + " particles, " +
+                       std::to_string(now.bond_ends / 2) + " bonds); differences: " + differences);
+    }
+    throw InputError(
+        where +
+        " does not match the config: the model was edited since the checkpoint was written (" +
+        differences + "); only title, output.* and solver.max_iterations may change on a restart");
+  }
+  if (was.particles != now.particles || was.bond_ends != now.bond_ends ||
+      was.groups != now.groups || was.increments != now.increments)
+    throw InputError(where + ": the model built from the config has " +
+                     std::to_string(now.particles) + " particles and " +
+                     std::to_string(now.bond_ends / 2) + " bonds, the checkpoint's had " +
+                     std::to_string(was.particles) + " and " + std::to_string(was.bond_ends / 2) +
+                     " (same config, but this program builds the model differently)");
+  if (was.model_fingerprint != now.model_fingerprint)
+    throw InputError(
+        where +
+        ": the model built from the same config differs from the checkpoint's (lattice, bonds, "
+        "constants or boundary; this program builds the model differently)");
+  if (was.critical_hash != now.critical_hash)
+    throw InputError(where +
+                     ": the critical bond stretches computed from the same config differ from the "
+                     "checkpoint's (this program derives them differently)");
+}
+
+void check_bond_states(const ModelParts& model, std::span<const std::uint8_t> state,
+                       const std::filesystem::path& path) {
+  const auto& bonds = model.bonds;
+  if (state.size() != bonds.num_bond_ends())
+    throw InputError("checkpoint " + quoted(path) + ": " + std::to_string(state.size()) +
+                     " bond states, the model has " + std::to_string(bonds.num_bond_ends()) +
+                     " bond ends");
+  for (std::size_t b = 0; b < state.size(); ++b) {
+    if (state[b] != bonds::kIntact && state[b] != bonds::kBroken)
+      throw InputError("checkpoint " + quoted(path) + ": bond end " + std::to_string(b) +
+                       " has the invalid state " + std::to_string(state[b]));
+  }
+  for (std::size_t i = 0; i < model.particles.size(); ++i)
+    for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
+      if (static_cast<std::size_t>(bonds.neighbour[b]) > i && state[b] != state[bonds.mate(b)])
+        throw InputError("checkpoint " + quoted(path) + ": the two ends of a bond of particle " +
+                         std::to_string(i) + " disagree on whether it is broken");
+}
+
+}  // namespace lpm::output
