@@ -21,6 +21,7 @@
 
 #include "../support/cli.hpp"
 #include "../support/files.hpp"
+#include "../support/scenes.hpp"
 #include "lpm/app/model.hpp"
 #include "lpm/config/scene.hpp"
 #include "lpm/output/checkpoint.hpp"
@@ -149,24 +150,10 @@ std::vector<fs::path> temporaries_in(const fs::path& dir) {
 // A notched [0/90] IM7 coupon (640 particles) whose bonds break in increments 4 and 5 of 5: bonds
 // break before and after any restart point late in the run.
 std::string notched_coupon(const std::string& solver = "") {
-  return R"({
-  "title": "notched cross-ply coupon",
-  "units": "mm-N-MPa",
-  "lattice": {"radius": 0.1},
-  "materials": {"IM7": {"E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290, "G23": 3500,
-                        "nu12": 0.32, "nu13": 0.32, "nu23": 0.30,
-                        "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3, "S12": 92.3}}},
-  "laminate": {"plies": [{"material": "IM7", "angle": 0, "thickness": 0.4},
-                         {"material": "IM7", "angle": 90, "thickness": 0.4}]},
-  "specimen": {"length": 4, "width": 1.6, "cutouts": [{"type": "notch", "from": [2.0, 0], "to": [2.0, 0.6]}]},
-  "boundary": [{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
-               {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.012}}],
-  "loading": {"increments": 5},)" +
-         solver + R"(
+  return lpm::test::notched_cross_ply("0.012", 5, solver + R"(
   "failure": {"enabled": true},
   "output": {"vtk_every": 1, "checkpoint_every": 1, "broken_bonds": true,
-             "fields": ["displacement", "damage", "damage_by_family", "ply", "stress"]}
-})";
+             "fields": ["displacement", "damage", "damage_by_family", "ply", "stress"]})");
 }
 
 // An unloaded isotropic block of 20 000 particles: every increment converges at once, so the run

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "../support/files.hpp"
+#include "../support/scenes.hpp"
 #include "lpm/app/run.hpp"
 #include "lpm/core/error.hpp"
 #include "lpm/output/checkpoint.hpp"
@@ -30,25 +31,13 @@ using lpm::test::slurp;
 // A notched [0/90] IM7 coupon (640 particles) pulled in 6 increments: bonds break from the
 // fourth on, with cut-backs and re-equilibrations (failure rows).
 std::string notched_coupon(int vtk_every, int checkpoint_every) {
-  return R"({
-  "title": "notched coupon for the driver",
-  "units": "mm-N-MPa",
-  "lattice": {"radius": 0.1},
-  "materials": {"IM7": {"E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290, "G23": 3500,
-                        "nu12": 0.32, "nu13": 0.32, "nu23": 0.30,
-                        "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3, "S12": 92.3}}},
-  "laminate": {"plies": [{"material": "IM7", "angle": 0, "thickness": 0.4},
-                         {"material": "IM7", "angle": 90, "thickness": 0.4}]},
-  "specimen": {"length": 4, "width": 1.6, "cutouts": [{"type": "notch", "from": [2.0, 0], "to": [2.0, 0.6]}]},
-  "boundary": [{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
-               {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.0144}}],
-  "loading": {"increments": 6},
-  "failure": {"enabled": true},
-  "output": {"vtk_every": )" +
-         std::to_string(vtk_every) + R"(, "checkpoint_every": )" +
-         std::to_string(checkpoint_every) + R"(, "fields": ["displacement", "damage"],
-             "profiles": [{"name": "mid", "line": {"axis": "x", "at": [0.8, 0.4]}}]}
-})";
+  return lpm::test::notched_cross_ply("0.0144", 6,
+                                      R"(  "failure": {"enabled": true},
+  "output": {"vtk_every": )" + std::to_string(vtk_every) +
+                                          R"(, "checkpoint_every": )" +
+                                          std::to_string(checkpoint_every) +
+                                          R"(, "fields": ["displacement", "damage"],
+             "profiles": [{"name": "mid", "line": {"axis": "x", "at": [0.8, 0.4]}}]})");
 }
 
 // A 6-particle bar pushed onto a fixed 'stop' layer: at increment 2 of 4 bonds of zero length

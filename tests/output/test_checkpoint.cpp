@@ -14,6 +14,7 @@
 #include <functional>
 #include <limits>
 
+#include "../support/scenes.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/config/scene.hpp"
 #include "lpm/core/error.hpp"
@@ -43,24 +44,11 @@ struct TempDir {
 
 // A notched [0/90] coupon (640 particles) whose bonds start to break in increment 4 of 5.
 std::string notched_coupon(const std::string& e2 = "9080", const std::string& extra_output = "") {
-  return R"({
-  "title": "notched cross-ply coupon",
-  "units": "mm-N-MPa",
-  "lattice": {"radius": 0.1},
-  "materials": {"IM7": {"E1": 171420, "E2": )" +
-         e2 + R"(, "E3": 9080, "G12": 5290, "G13": 5290, "G23": 3500,
-                        "nu12": 0.32, "nu13": 0.32, "nu23": 0.30,
-                        "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3, "S12": 92.3}}},
-  "laminate": {"plies": [{"material": "IM7", "angle": 0, "thickness": 0.4},
-                         {"material": "IM7", "angle": 90, "thickness": 0.4}]},
-  "specimen": {"length": 4, "width": 1.6, "cutouts": [{"type": "notch", "from": [2.0, 0], "to": [2.0, 0.6]}]},
-  "boundary": [{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
-               {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.012}}],
-  "loading": {"increments": 5},
-  "failure": {"enabled": true},
+  return lpm::test::notched_cross_ply("0.012", 5,
+                                      R"(  "failure": {"enabled": true},
   "output": {"vtk_every": 0, "checkpoint_every": 0)" +
-         extra_output + R"(}
-})";
+                                          extra_output + "}",
+                                      e2);
 }
 
 // Another scene: a plain elastic coupon.

@@ -58,6 +58,29 @@ inline std::string holed_cross_ply_scene() {
   return scene;
 }
 
+// A notched [0/90] IM7 coupon (4 x 1.6 mm, R = 0.1: 640 particles) pulled along x by `pull` mm
+// in `increments` increments; with 0.012 mm in 5, bonds start to break in increment 4. `rest` is
+// the scene after "loading" (e.g. a "solver" block, "failure", "output"), without the final brace.
+inline std::string notched_cross_ply(const std::string& pull, int increments,
+                                     const std::string& rest, const std::string& e2 = "9080") {
+  return R"({
+  "title": "notched cross-ply coupon",
+  "units": "mm-N-MPa",
+  "lattice": {"radius": 0.1},
+  "materials": {"IM7": {"E1": 171420, "E2": )" +
+         e2 + R"(, "E3": 9080, "G12": 5290, "G13": 5290, "G23": 3500,
+                        "nu12": 0.32, "nu13": 0.32, "nu23": 0.30,
+                        "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3, "S12": 92.3}}},
+  "laminate": {"plies": [{"material": "IM7", "angle": 0, "thickness": 0.4},
+                         {"material": "IM7", "angle": 90, "thickness": 0.4}]},
+  "specimen": {"length": 4, "width": 1.6, "cutouts": [{"type": "notch", "from": [2.0, 0], "to": [2.0, 0.6]}]},
+  "boundary": [{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
+               {"name": "right", "region": {"face": "x+"}, "displacement": {"x": )" +
+         pull + R"(}}],
+  "loading": {"increments": )" +
+         std::to_string(increments) + "},\n" + rest + "\n}";
+}
+
 inline std::vector<double> random_field(std::size_t n, double amplitude, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> dist(-amplitude, amplitude);
