@@ -404,7 +404,9 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
     // Too many re-equilibrations in one step: retry with a smaller step.
     if (rebalances >= failure.max_rebalances && allow_cut) return Outcome::cut_back;
     const double energy_before = state_.history.back().strain_energy;
-    const auto result = breaker_.break_batch(model_.bonds, failure.batch_fraction, failure.cleave);
+    auto result = breaker_.break_batch(model_.bonds, failure.batch_fraction, failure.cleave);
+    if (failure.remove_mechanisms)
+      result.broken += failure::remove_mechanisms(model_.bonds, model_.boundary);
     find_frozen();
     solver_->set_frozen(frozen_);
     // Energy released at fixed displacement by removing the bonds.

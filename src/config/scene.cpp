@@ -578,6 +578,7 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
         static_cast<int>(f.integer("max_rebalances", fc.max_rebalances, 1, 100000000));
     fc.overshoot = f.positive("overshoot", fc.overshoot);
     fc.cleave = f.boolean("cleave", fc.cleave);
+    fc.remove_mechanisms = f.boolean("remove_mechanisms", fc.remove_mechanisms);
     fc.min_increment_fraction = f.positive("min_increment_fraction", fc.min_increment_fraction);
     if (fc.min_increment_fraction > 1.0) f.fail("min_increment_fraction", "a fraction in (0, 1]");
     fc.stop_at_load_fraction = f.non_negative("stop_at_load_fraction", fc.stop_at_load_fraction);

@@ -139,6 +139,49 @@ std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds,
   return detached;
 }
 
+bool is_mechanism(const bonds::BondTable& bonds, std::size_t i) {
+  // M = Σ d dᵀ over the intact bonds' integer lattice offsets: positive semi-definite, singular
+  // exactly when the offsets do not span 3-D. Integer arithmetic makes the test exact.
+  std::int64_t m[3][3] = {};
+  int intact = 0;
+  for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
+    if (bonds.state[b] != bonds::kIntact) continue;
+    ++intact;
+    const auto& dir = kDirections[bonds.direction[b]];
+    const std::int64_t d[3] = {dir.dx, dir.dy, dir.dz};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) m[r][c] += d[r] * d[c];
+  }
+  if (intact == 0) return false;
+  const std::int64_t det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                           m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  return det == 0;
+}
+
+std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary) {
+  const std::size_t n = bonds.row_begin.size() - 1;
+  std::int64_t broken = 0;
+  std::vector<std::size_t> found;
+  for (;;) {
+    found.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool supported = boundary.dof_kind[3 * i] == loading::kPrescribed ||
+                             boundary.dof_kind[3 * i + 1] == loading::kPrescribed ||
+                             boundary.dof_kind[3 * i + 2] == loading::kPrescribed;
+      if (!supported && is_mechanism(bonds, i)) found.push_back(i);
+    }
+    if (found.empty()) return broken;
+    for (const std::size_t i : found)
+      for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
+        if (bonds.state[b] != bonds::kIntact) continue;
+        bonds.state[b] = bonds::kBroken;
+        bonds.state[bonds.mate(b)] = bonds::kBroken;
+        ++broken;
+      }
+  }
+}
+
 double BondBreaker::max_ratio(const forces::LatticeView& v, const double* u,
                               const std::vector<double>& crit) {
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);

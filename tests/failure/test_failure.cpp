@@ -143,7 +143,16 @@ TEST_CASE(
   auto scene = coupon(0.0625, 2.5, 1.0, {{0, 0.5}}, 0.04, 40);
   scene["failure"]["batch_fraction"] = 0.98;
   scene["failure"]["stop_at_load_fraction"] = 0.5;
+  // Without scatter the first row breaks the fibre bonds of every cross-section at once and the
+  // particles left with bonds in one plane only would be removed in the same row
+  // (failure.remove_mechanisms), their matrix bonds counted in it: the order of the families is
+  // checked with the removal off, the peak with both.
+  scene["failure"]["remove_mechanisms"] = false;
   const auto r = run(scene, "ud0");
+  scene["failure"].erase("remove_mechanisms");
+  const auto with_removal = run(scene, "ud0_removal");
+  CHECK(std::abs(peak_force(with_removal) / peak_force(r) - 1) < 0.01);
+  CHECK(first_break_row(with_removal) == first_break_row(r));
   const double peak_stress = peak_force(r) / (1.0 * 0.5);
   MESSAGE("UD 0: peak " << peak_stress << " MPa vs Xt " << Xt << " ("
                         << 100 * (peak_stress / Xt - 1) << " %), " << r.history.size() << " rows, "
@@ -209,7 +218,16 @@ TEST_CASE(
       coupon(R, L, W, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.016 * (L - 2 * R), 40);
   scene["failure"]["batch_fraction"] = 0.98;
   scene["failure"]["stop_at_load_fraction"] = 0.5;
+  // Without scatter the first row breaks the transverse bonds of the 90° plies everywhere at once;
+  // the 90° particles left with bonds in the y–z plane only are then removed in the same row
+  // (failure.remove_mechanisms), their fibre (y) bonds counted in it. The order of the families
+  // is checked with the removal off, the peak and first break with both.
+  scene["failure"]["remove_mechanisms"] = false;
   const auto r = run(scene, "crossply");
+  scene["failure"].erase("remove_mechanisms");
+  const auto with_removal = run(scene, "crossply_removal");
+  CHECK(std::abs(peak_force(with_removal) / peak_force(r) - 1) < 0.01);
+  CHECK(first_break_row(with_removal) == first_break_row(r));
   const double gauge = L - 2 * R;  // between the centres of the loaded end layers
   const auto first = first_break_row(r);
   REQUIRE(first < r.history.size());
@@ -461,4 +479,116 @@ TEST_CASE(
     CHECK(std::abs(first[m] / first[0] - 1) < 0.002);
     CHECK(std::abs(peak[m] / peak[0] - 1) < 0.005);
   }
+}
+
+namespace {
+/// An interior particle (all 18 bonds present) of a small UD block, and the index of its bond
+/// with lattice offset (dx, dy, dz), or the row end if it has none.
+std::size_t interior_particle(const lpm::bonds::BondTable& bonds, std::size_t skip = 0) {
+  std::size_t seen = 0;
+  for (std::size_t i = 0; i + 1 < bonds.row_begin.size(); ++i)
+    if (bonds.row_begin[i + 1] - bonds.row_begin[i] == 18 && seen++ == skip) return i;
+  return bonds.row_begin.size();
+}
+void break_pair(lpm::bonds::BondTable& bonds, std::uint32_t b) {
+  bonds.state[b] = lpm::bonds::kBroken;
+  bonds.state[bonds.mate(b)] = lpm::bonds::kBroken;
+}
+std::int32_t offset_z(const lpm::bonds::BondTable& bonds, std::uint32_t b) {
+  return lpm::bonds::kDirections[bonds.direction[b]].dz;
+}
+int intact_bonds(const lpm::bonds::BondTable& bonds, std::size_t i) {
+  int n = 0;
+  for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
+    n += bonds.state[b] == lpm::bonds::kIntact;
+  return n;
+}
+}  // namespace
+
+TEST_CASE(
+    "a particle whose intact bonds lie in one plane is a mechanism and loses them; one bond out "
+    "of the plane keeps it, both ends of a last out-of-plane bond go, supported particles stay "
+    "(docs/solvers.md)") {
+  auto model = lpm::app::build_model(lpm::config::parse_scene(
+      coupon(0.0625, 1.0, 0.5, {{0, 0.5}}, 0.001, 1).dump(), "mechanisms.json"));
+  auto& bonds = model.bonds;
+  const auto fresh = bonds.state;
+  const std::size_t i = interior_particle(bonds);
+  REQUIRE(i < model.particles.size());
+  CHECK_FALSE(lpm::failure::is_mechanism(bonds, i));
+  CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary) == 0);
+
+  // Only the bonds in the plane z = const left (4 axial + 4 diagonals): planar, a mechanism.
+  std::uint32_t kept_out_of_plane = 0;
+  for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
+    if (offset_z(bonds, b) != 0) {
+      kept_out_of_plane = b;
+      break_pair(bonds, b);
+    }
+  REQUIRE(intact_bonds(bonds, i) == 8);
+  CHECK(lpm::failure::is_mechanism(bonds, i));
+  // With one out-of-plane bond restored the bonds span 3-D again.
+  bonds.state[kept_out_of_plane] = bonds.state[bonds.mate(kept_out_of_plane)] = lpm::bonds::kIntact;
+  CHECK_FALSE(lpm::failure::is_mechanism(bonds, i));
+  break_pair(bonds, kept_out_of_plane);
+
+  // A pair: i keeps its plane plus the axial bond to j above (or below) it, and j keeps its own
+  // plane plus that same bond. Each spans 3-D only through i–j.
+  std::uint32_t to_j = bonds.row_begin[i];
+  while (offset_z(bonds, to_j) == 0 || lpm::bonds::kDirections[bonds.direction[to_j]].dx != 0 ||
+         lpm::bonds::kDirections[bonds.direction[to_j]].dy != 0)
+    ++to_j;  // the axial bond along z
+  const auto j = static_cast<std::size_t>(bonds.neighbour[to_j]);
+  bonds.state[to_j] = bonds.state[bonds.mate(to_j)] = lpm::bonds::kIntact;  // i: 8 planar + i–j
+  CHECK_FALSE(lpm::failure::is_mechanism(bonds, i));
+  const bool j_supported = model.boundary.dof_kind[3 * j] == lpm::loading::kPrescribed ||
+                           model.boundary.dof_kind[3 * j + 1] == lpm::loading::kPrescribed ||
+                           model.boundary.dof_kind[3 * j + 2] == lpm::loading::kPrescribed;
+  REQUIRE_FALSE(j_supported);
+  for (std::uint32_t b = bonds.row_begin[j]; b < bonds.row_begin[j + 1]; ++b)
+    if (offset_z(bonds, b) != 0 && static_cast<std::size_t>(bonds.neighbour[b]) != i)
+      break_pair(bonds, b);
+  CHECK_FALSE(lpm::failure::is_mechanism(bonds, j));  // i–j is out of j's plane
+  // i's only out-of-plane bond is i–j, j's is j–i: neither is planar; nothing to remove.
+  CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary) == 0);
+  // Breaking i–j makes both planar at once (it was the last out-of-plane bond of each).
+  break_pair(bonds, to_j);
+  CHECK(lpm::failure::is_mechanism(bonds, i));
+  CHECK(lpm::failure::is_mechanism(bonds, j));
+  const int before_i = intact_bonds(bonds, i), before_j = intact_bonds(bonds, j);
+  const auto removed = lpm::failure::remove_mechanisms(bonds, model.boundary);
+  CHECK(intact_bonds(bonds, i) == 0);
+  CHECK(intact_bonds(bonds, j) == 0);
+  CHECK(removed >= before_i + before_j - 1);  // they may share a planar bond
+  for (std::uint32_t b = 0; b < bonds.num_bond_ends(); ++b)
+    CHECK(bonds.state[b] == bonds.state[bonds.mate(b)]);
+  // No other particle became planar-and-kept: a second call has nothing to do.
+  CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary) == 0);
+
+  // A cascade: i keeps only its bonds in the plane x = const (i–j among them), j its plane
+  // z = const plus i–j. Round 1 removes i (planar), which takes i–j, so round 2 removes j.
+  bonds.state = fresh;
+  for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
+    if (lpm::bonds::kDirections[bonds.direction[b]].dx != 0) break_pair(bonds, b);
+  for (std::uint32_t b = bonds.row_begin[j]; b < bonds.row_begin[j + 1]; ++b)
+    if (offset_z(bonds, b) != 0 && static_cast<std::size_t>(bonds.neighbour[b]) != i)
+      break_pair(bonds, b);
+  REQUIRE(lpm::failure::is_mechanism(bonds, i));
+  REQUIRE_FALSE(lpm::failure::is_mechanism(bonds, j));
+  lpm::failure::remove_mechanisms(bonds, model.boundary);
+  CHECK(intact_bonds(bonds, i) == 0);
+  CHECK(intact_bonds(bonds, j) == 0);
+
+  // A supported particle (prescribed DOF) is never removed, even when planar.
+  bonds.state = fresh;
+  std::size_t s = 0;
+  while (model.boundary.dof_kind[3 * s] != lpm::loading::kPrescribed &&
+         model.boundary.dof_kind[3 * s + 1] != lpm::loading::kPrescribed &&
+         model.boundary.dof_kind[3 * s + 2] != lpm::loading::kPrescribed)
+    ++s;
+  for (std::uint32_t b = bonds.row_begin[s]; b < bonds.row_begin[s + 1]; ++b)
+    if (offset_z(bonds, b) != 0) break_pair(bonds, b);
+  REQUIRE(lpm::failure::is_mechanism(bonds, s));
+  lpm::failure::remove_mechanisms(bonds, model.boundary);
+  CHECK(intact_bonds(bonds, s) > 0);
 }

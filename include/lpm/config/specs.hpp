@@ -119,6 +119,7 @@ struct FailureControl {
   int max_rebalances = 500;     // re-equilibrations per step before cutting it back
   double overshoot = 0.02;      // cut the step back if the first bond is over threshold by more
   bool cleave = true;           // a broken axial bond severs the diagonals crossing its crack face
+  bool remove_mechanisms = true;  // particles whose intact bonds do not span 3-D lose them
   double min_increment_fraction = 1.0 / 64.0;  // smallest cut-back, as a fraction of one increment
   double stop_at_load_fraction = 0.0;  // stop once the load falls below this fraction of the peak
   double scatter = 0.0;                // coefficient of variation of critical stretches

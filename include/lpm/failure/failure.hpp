@@ -67,6 +67,21 @@ std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds,
                                              const loading::Boundary& boundary,
                                              std::size_t num_particles);
 
+/// A particle whose intact bonds all lie in one plane or on one line (their directions do not
+/// span 3-D) is a mechanism of the lattice: no bond resists its motion normal to them, so the
+/// linearised stiffness is singular there and only the tension of its remaining bonds holds it.
+/// Such particles are left by cracks and delaminations (a particle on a delaminated face whose
+/// last out-of-plane bonds broke); Newton's steps are largest on them and zig-zag
+/// (docs/solvers.md, "Mechanisms"). This removes them: every remaining bond of such a particle
+/// breaks (both ends), in rounds until no particle is left in that state (a removal can leave a
+/// neighbour planar). Particles with a prescribed DOF are kept (the support holds them). Each
+/// round first finds all such particles, then breaks their bonds, so the result does not depend
+/// on the order of the particles. Returns the number of bonds (pairs) broken.
+std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary);
+
+/// True if the intact bonds of particle i do not span three dimensions (and it has some).
+bool is_mechanism(const bonds::BondTable& bonds, std::size_t i);
+
 struct BreakResult {
   double max_ratio = 0;     // largest stretch / critical stretch over intact bonds in tension
   std::int64_t broken = 0;  // bonds (pairs) broken in this call
