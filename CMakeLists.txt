@@ -75,9 +75,20 @@ if(LPM_SANITIZE)
   target_link_options(lpm_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# The library: every concern's sources (src/<concern>/*.cpp) except the CLI entry point.
+# Distributed runs over MPI (docs/distributed.md): Debian libopenmpi-dev openmpi-bin
+# (tools/setup mpi). OFF: the single-process engine, as before.
+option(LPM_WITH_MPI "Distributed runs over MPI (mpirun -np N lpm-dr)" OFF)
+if(LPM_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+endif()
+
+# The library: every concern's sources (src/<concern>/*.cpp) except the CLI entry point; the MPI
+# parts (the communicator and the distributed run driver) only with LPM_WITH_MPI.
 file(GLOB_RECURSE LPM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(FILTER LPM_SOURCES EXCLUDE REGEX ".*/src/app/main\\.cpp$")
+if(NOT LPM_WITH_MPI)
+  list(FILTER LPM_SOURCES EXCLUDE REGEX ".*/src/(distributed/communicator|app/distributed_run)\\.cpp$")
+endif()
 add_library(lpm STATIC ${LPM_SOURCES})
 target_include_directories(lpm PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(lpm SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
@@ -92,6 +103,16 @@ endif()
 
 add_executable(lpm-dr src/app/main.cpp)
 target_link_libraries(lpm-dr PRIVATE lpm cxxopts::cxxopts lpm_warnings)
+if(LPM_WITH_MPI)
+  # Only MPI's C API is called: keep OpenMPI's deprecated C++ bindings out.
+  target_link_libraries(lpm PUBLIC MPI::MPI_C)
+  target_compile_definitions(lpm PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_compile_definitions(lpm-dr PRIVATE LPM_WITH_MPI=1)
+  # The same sources without the distributed driver: the single-process reference the mpi tests
+  # compare with (tests/distributed/compare_ranks.py).
+  add_executable(lpm-dr-serial src/app/main.cpp)
+  target_link_libraries(lpm-dr-serial PRIVATE lpm cxxopts::cxxopts lpm_warnings)
+endif()
 
 if(LPM_BUILD_TESTS)
   enable_testing()

@@ -12,3 +12,17 @@ if(LPM_WITH_HYPRE)
   # Only MPI's C API is called: keep OpenMPI's/MPICH's C++ bindings (and their library) out.
   target_compile_definitions(bench_amg PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()
+# bench_halo: the engine's ghost exchange against PETSc DMDA's on the same grid
+# (docs/distributed.md). Needs LPM_WITH_MPI and Debian petsc-dev (tools/setup mpi).
+if(LPM_WITH_MPI)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(PETSC QUIET IMPORTED_TARGET PETSc)
+  endif()
+  if(PETSC_FOUND)
+    add_executable(bench_halo bench_halo.cpp)
+    target_link_libraries(bench_halo PRIVATE lpm PkgConfig::PETSC lpm_warnings)
+  else()
+    message(STATUS "petsc-dev not found: bench_halo is not built")
+  endif()
+endif()

@@ -42,3 +42,35 @@ add_test(NAME docs/self-contained
 # transverse-cracking validation (tools/validation/crack_progression.py); numpy only, ~10 s.
 add_test(NAME tools/count-cracks
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/test_count_cracks.py)
+
+# Distributed runs over MPI (docs/distributed.md), only with LPM_WITH_MPI: 1, 2 and 3 processes
+# (oversubscribed on a small machine) give the single-process history bit for bit, also with two
+# threads per process; bad input makes every process exit 2 with one message naming the field.
+if(LPM_WITH_MPI)
+  set(mpi_compare /usr/bin/env python3 ${PROJECT_SOURCE_DIR}/tests/distributed/compare_ranks.py)
+  set(mpi_scene ${PROJECT_SOURCE_DIR}/tests/distributed/open_hole_elastic.json)
+  set(mpi_common --mpirun ${MPIEXEC_EXECUTABLE} --binary $<TARGET_FILE:lpm-dr> --config ${mpi_scene})
+  add_test(NAME mpi/ranks-give-the-serial-history
+           COMMAND ${mpi_compare} compare ${mpi_common} --serial $<TARGET_FILE:lpm-dr-serial>
+                   --ranks 1 2 3 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/ranks)
+  add_test(NAME mpi/ranks-times-threads
+           COMMAND ${mpi_compare} compare ${mpi_common} --serial $<TARGET_FILE:lpm-dr-serial>
+                   --ranks 2 --threads 2 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/threads)
+  add_test(NAME mpi/refuses-failure
+           COMMAND ${mpi_compare} refuse ${mpi_common} --set failure.enabled=true
+                   --expect "failure.enabled" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/failure)
+  add_test(NAME mpi/refuses-more-ranks-than-blocks
+           COMMAND ${mpi_compare} refuse ${mpi_common} --np 5 --expect "at most 4 process(es)"
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/blocks)
+  add_test(NAME mpi/refuses-bad-config
+           COMMAND ${mpi_compare} refuse ${mpi_common} --set lattice.radius=0.07
+                   --expect "specimen.length" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/config)
+  add_test(NAME mpi/refuses-a-group-on-no-particle
+           COMMAND ${mpi_compare} refuse ${mpi_common}
+                   --set "boundary=[{\"name\": \"nowhere\", \"region\": {\"box\": [[10, 10, 10], [11, 11, 11]]}, \"fix\": [\"x\"]}]"
+                   --expect "boundary[0].region" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/group)
+  set_tests_properties(mpi/ranks-give-the-serial-history mpi/ranks-times-threads
+                       mpi/refuses-failure mpi/refuses-more-ranks-than-blocks mpi/refuses-bad-config
+                       mpi/refuses-a-group-on-no-particle
+                       PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 900)
+endif()

@@ -20,6 +20,7 @@ LAYERS = [
     ["material"],
     ["config"],
     ["lattice", "bonds", "loading"],
+    ["distributed"],
     ["forces"],
     ["failure"],
     ["solver"],

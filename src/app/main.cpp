@@ -11,6 +11,9 @@
 
 #include "lpm/app/run.hpp"
 #include "lpm/core/error.hpp"
+#ifdef LPM_WITH_MPI
+#include "lpm/app/distributed_run.hpp"
+#endif
 
 namespace {
 
@@ -23,7 +26,17 @@ extern "C" void on_signal(int signal_number) {
 
 constexpr int kMaxThreads = 4096;
 
-int run(int argc, char** argv) {
+// The MPI build (LPM_WITH_MPI, docs/distributed.md) runs every scene as a distributed run on the
+// processes of mpirun (one, without it); the default build has no communicator.
+#ifdef LPM_WITH_MPI
+using Communicator = lpm::distributed::Communicator;
+#else
+struct Communicator {
+  int rank() const { return 0; }
+};
+#endif
+
+int run(int argc, char** argv, [[maybe_unused]] Communicator* comm) {
   cxxopts::Options options("lpm-dr",
                            "Nonlocal lattice particle model for laminated composite plates");
   options.add_options()("c,config", "scene config (JSON)", cxxopts::value<std::string>())(
@@ -44,12 +57,13 @@ int run(int argc, char** argv) {
     throw lpm::InputError("command line: unexpected argument '" + args.unmatched().front() +
                           "' (see lpm-dr --help)");
   }
+  const bool speaker = !comm || comm->rank() == 0;
   if (args.count("help")) {
-    std::cout << options.help() << std::endl;
+    if (speaker) std::cout << options.help() << std::endl;
     return 0;
   }
   if (args.count("version")) {
-    std::cout << "lpm-dr " << LPM_VERSION << std::endl;
+    if (speaker) std::cout << "lpm-dr " << LPM_VERSION << std::endl;
     return 0;
   }
   if (!args.count("config"))
@@ -71,6 +85,18 @@ int run(int argc, char** argv) {
   if (args.count("restart")) request.restart = args["restart"].as<std::string>();
   request.keep_checkpoints = args.count("keep-checkpoints") > 0;
   request.quiet = args.count("quiet") > 0;
+#ifdef LPM_WITH_MPI
+  if (comm) {
+    // No signal handlers: a stop seen by one process only would leave the others waiting; the
+    // default action ends them all.
+    if (args.count("validate")) {
+      lpm::app::validate_distributed(request, *comm, std::cout);
+      return 0;
+    }
+    lpm::app::run_distributed(request, *comm, std::cout);
+    return 0;
+  }
+#endif
   if (args.count("validate")) {
     lpm::app::validate_scene(request, std::cout);
     return 0;
@@ -86,13 +112,14 @@ int run(int argc, char** argv) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_and_report(int argc, char** argv, Communicator* comm) {
+  // Bad input is agreed by every process of a distributed run (the same message everywhere):
+  // process 0 prints it, all exit 2.
+  const bool speaker = !comm || comm->rank() == 0;
   try {
-    return run(argc, argv);
+    return run(argc, argv, comm);
   } catch (const lpm::InputError& e) {
-    std::cerr << "lpm-dr: error: " << e.what() << std::endl;
+    if (speaker) std::cerr << "lpm-dr: error: " << e.what() << std::endl;
     return 2;
   } catch (const lpm::RunError& e) {
     std::cerr << "\nlpm-dr: run failed: " << e.what() << std::endl;
@@ -104,4 +131,25 @@ int main(int argc, char** argv) {
     std::cerr << "lpm-dr: internal error: " << e.what() << std::endl;
     return 1;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+#ifdef LPM_WITH_MPI
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);  // OpenMP threads never call MPI
+  int code = 0;
+  {
+    Communicator comm(MPI_COMM_WORLD);
+    code = run_and_report(argc, argv, &comm);
+    // A run error may be this process's alone (an output rank 0 could not write): the others
+    // would wait for it in a collective, so end them all.
+    if (code == 1 && comm.size() > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+  }
+  MPI_Finalize();
+  return code;
+#else
+  return run_and_report(argc, argv, nullptr);
+#endif
 }

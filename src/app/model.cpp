@@ -82,7 +82,7 @@ void check_cutouts(const config::Scene& scene, const lattice::Grid& grid) {
 
 }  // namespace
 
-Model build_model(const config::Scene& scene) {
+Model build_model(const config::Scene& scene, const ModelPart* part) {
   Model model;
   model.scene = scene;
   // The failure criteria first, as when the config parser read them: the scene keeps their blocks.
@@ -98,20 +98,23 @@ Model build_model(const config::Scene& scene) {
                                   model.warnings);
   check_cutouts(scene, model.grid);
 
-  const std::size_t sites = static_cast<std::size_t>(model.grid.nx) * model.grid.ny * model.grid.nz;
-  const std::size_t need = estimate_memory_bytes(sites), have = available_memory_bytes();
-  if (have > 0 && need > have) {
-    std::ostringstream msg;
-    msg << "lattice.radius: the scene needs about " << need / (1 << 20) << " MiB for " << sites
-        << " particles but only " << have / (1 << 20)
-        << " MiB are available; use a larger radius or a smaller specimen";
-    throw InputError(msg.str());
-  }
-  if (sites > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 32)) {
-    throw InputError(
-        "lattice.radius: the scene would have " + std::to_string(sites) +
-        " particles, more than the 67 million one process supports (bond indices are 32-bit)");
-  }
+  // The whole lattice must fit in this process, or (a distributed run) this process's part of it.
+  auto check_size = [](std::size_t sites) {
+    const std::size_t need = estimate_memory_bytes(sites), have = available_memory_bytes();
+    if (have > 0 && need > have) {
+      std::ostringstream msg;
+      msg << "lattice.radius: the scene needs about " << need / (1 << 20) << " MiB for " << sites
+          << " particles but only " << have / (1 << 20)
+          << " MiB are available; use a larger radius or a smaller specimen";
+      throw InputError(msg.str());
+    }
+    if (sites > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 32)) {
+      throw InputError(
+          "lattice.radius: the scene would have " + std::to_string(sites) +
+          " particles, more than the 67 million one process supports (bond indices are 32-bit)");
+    }
+  };
+  if (!part) check_size(static_cast<std::size_t>(model.grid.nx) * model.grid.ny * model.grid.nz);
 
   // Per-ply material: C, spring constants, stability (docs/theory.md §3–4).
   std::vector<material::SpringConstants> springs;
@@ -142,12 +145,18 @@ Model build_model(const config::Scene& scene) {
     model.plies.push_back(info);
   }
 
-  model.particles = lattice::fill_specimen(model.grid, layers, scene.cutouts);
+  if (part) {
+    model.particles = part->particles(model.grid, layers);
+    check_size(model.particles.size());
+  } else {
+    model.particles = lattice::fill_specimen(model.grid, layers, scene.cutouts);
+  }
   if (model.particles.size() == 0)
     throw InputError("specimen.cutouts: the cut-outs remove every particle");
   model.bonds = bonds::build_bonds(model.grid, model.particles, scene.cutouts);
   model.constants = bonds::make_bond_constants(scene.radius, springs, angles);
-  model.boundary = loading::make_boundary(scene.groups, model.grid, model.particles);
+  model.boundary = part ? part->boundary(model.grid, model.particles)
+                        : loading::make_boundary(scene.groups, model.grid, model.particles);
   if (scene.surface_correction) {
     std::vector<std::uint8_t> prescribed_axes(model.particles.size(), 0);
     for (std::size_t i = 0; i < model.particles.size(); ++i)

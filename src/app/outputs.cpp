@@ -85,9 +85,16 @@ void SummaryFile::write(const Simulation& sim, const RunSummary& s) {
   j["config"] = model.scene.source.string();
   j["version"] = LPM_VERSION;
   j["units"] = config::units_name(model.scene.units);
-  j["particles"] = model.particles.size();
-  j["bonds"] = model.bonds.num_bond_ends() / 2;
-  j["threads"] = sim.options().threads;
+  const auto& options = sim.options();
+  if (options.collective) {  // a distributed run: this process's model is a part of the lattice
+    j["particles"] = options.total_particles;
+    j["bonds"] = options.total_bonds;
+    j["ranks"] = options.collective->size();
+  } else {
+    j["particles"] = model.particles.size();
+    j["bonds"] = model.bonds.num_bond_ends() / 2;
+  }
+  j["threads"] = options.threads;
   j["increments"] = model.scene.increments;
   j["rows"] = s.rows;
   j["wall_seconds"] = s.wall_seconds;

@@ -122,6 +122,7 @@ Simulation::Simulation(Model& model, RunOptions options)
     }
     if (loaded_group_ >= 0) break;
   }
+  if (options_.collective) solver_->equilibrium().set_collective(options_.collective);
   tty_ = ::isatty(STDERR_FILENO) != 0;
   solver_->on_message = [this](const std::string& text) {
     if (options_.quiet) return;
@@ -145,6 +146,11 @@ double Simulation::elapsed() const {
          std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
+double Simulation::group_size(std::size_t g) const {
+  const auto members = static_cast<std::int64_t>(model_.boundary.groups[g].members.size());
+  return static_cast<double>(options_.collective ? options_.collective->sum(members) : members);
+}
+
 double Simulation::loaded_force(const output::HistoryRow& row) const {
   if (loaded_group_ < 0) return 0.0;
   return row.force(static_cast<std::size_t>(loaded_group_), loaded_axis_);
@@ -158,14 +164,21 @@ output::HistoryRow Simulation::measure(int increment, double load_factor, std::i
   const auto& u = state_.displacement;
   const auto& f = solver_->internal_force();
   for (const auto& g : model_.boundary.groups) {
-    std::array<double, 3> mean{0, 0, 0}, force{0, 0, 0};
+    // The members' values in member order, of every process in a distributed run (their owned
+    // members in rank order are the global order): summed sequentially, the same bits.
+    std::vector<double> values;
+    values.reserve(6 * g.members.size());
     for (const auto p : g.members)
+      for (const double* x : {&u[3 * p], &f[3 * p]}) values.insert(values.end(), x, x + 3);
+    if (options_.collective) values = options_.collective->gather_in_order(values);
+    std::array<double, 3> mean{0, 0, 0}, force{0, 0, 0};
+    for (std::size_t m = 0; m < values.size(); m += 6)
       for (int a = 0; a < 3; ++a) {
-        mean[a] += u[3 * p + a];
-        force[a] += f[3 * p + a];
+        mean[a] += values[m + a];
+        force[a] += values[m + 3 + a];
       }
     for (int a = 0; a < 3; ++a) {
-      mean[a] /= static_cast<double>(g.members.size());
+      mean[a] /= static_cast<double>(values.size() / 6);
       if (g.distributed[a] && g.value[a] != 0.0) {
         // Non-uniform load: the load-weighted mean Σ f_i u_i / Σ f_i, so that (total force) × (this
         // displacement) is the external work, as for an evenly spread force (docs/config.md).
@@ -187,7 +200,8 @@ output::HistoryRow Simulation::measure(int increment, double load_factor, std::i
     }
     row.add_group(mean, force);
   }
-  row.strain_energy = forces::strain_energy(model_.view(), u.data(), solver_->shell_sums().data());
+  row.strain_energy = forces::strain_energy(model_.view(), u.data(), solver_->shell_sums().data(),
+                                            options_.collective);
   std::int64_t broken = 0;
   const auto& bonds = model_.bonds;
   const auto angles = ply_angles(model_);
@@ -443,8 +457,7 @@ Simulation::Outcome Simulation::advance(double lambda_target,
   // Post-peak floor: 10 % of the peak load spread over the loaded group (as a per-DOF norm).
   // Derived from the history so a restarted run uses the same value.
   if (loaded_group_ >= 0) {
-    const double members =
-        static_cast<double>(model_.boundary.groups[loaded_group_].members.size());
+    const double members = group_size(static_cast<std::size_t>(loaded_group_));
     settings.reference_floor = 0.1 * peak_abs_load_ / std::sqrt(members);
   }
   // A factor preconditioner starts every step from the bond states at its start (bitwise restarts).

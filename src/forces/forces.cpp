@@ -193,7 +193,7 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
 template <bool Weighted>
 void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* __restrict sums) {
   const DirectionTable dt = direction_table(*v.constants);
-  const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
+  const auto n = static_cast<std::ptrdiff_t>(shell_sum_count(v));
   const double* __restrict T = v.constants->T.data();
   const std::uint32_t* __restrict row_begin = v.row_begin;
   const std::int32_t* __restrict neighbour = v.neighbour;
@@ -238,7 +238,7 @@ void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
   } else {
     // Every T is zero (Cauchy material): W = 0 and S never multiplies anything, so pass 1 is
     // skipped; zero sums keep the energy and stress formulas exact.
-    if (zero_sums) std::fill(sums, sums + kShellSumStride * v.num_particles, 0.0);
+    if (zero_sums) std::fill(sums, sums + kShellSumStride * shell_sum_count(v), 0.0);
     if (weighted)
       force_pass<false, true>(v, u, sums, f, epilogue);
     else
@@ -289,8 +289,9 @@ inline double energy_of(const LatticeView& v, std::size_t i, const double* u, co
 }
 }  // namespace
 
-double strain_energy(const LatticeView& v, const double* u, const double* sums) {
-  core::FixedOrderSum<1> sum(v.num_particles);
+double strain_energy(const LatticeView& v, const double* u, const double* sums,
+                     const core::Collective* collective) {
+  core::FixedOrderSum<1> sum(v.num_particles, collective);
   return sum(
       [&](std::size_t i, std::array<double, 1>& acc) { acc[0] += energy_of(v, i, u, sums); })[0];
 }

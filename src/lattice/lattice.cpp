@@ -83,34 +83,72 @@ bool inside_hole(const config::CutoutSpec& c, double x, double y) {
 }
 }  // namespace
 
+namespace {
+bool removed_by_hole(const std::vector<config::CutoutSpec>& cutouts, double x, double y) {
+  bool removed = false;
+  for (const auto& c : cutouts)
+    if (c.kind == config::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;
+  return removed;
+}
+
+// Loop order: the shortest axis innermost, so neighbours along it are adjacent in memory and
+// neighbours along the others are at most one "column" or "sheet" away.
+std::array<int, 3> loop_order(const Grid& grid) {
+  const int n[3] = {grid.nx, grid.ny, grid.nz};
+  std::array<int, 3> order = {0, 1, 2};
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return n[a] > n[b]; });
+  return order;  // slowest first
+}
+}  // namespace
+
+int slowest_axis(const Grid& grid) {
+  return loop_order(grid)[0];
+}
+
+std::vector<std::int64_t> particles_per_plane(const Grid& grid,
+                                              const std::vector<config::CutoutSpec>& cutouts) {
+  const int n[3] = {grid.nx, grid.ny, grid.nz};
+  const auto order = loop_order(grid);
+  std::vector<std::int64_t> count(static_cast<std::size_t>(n[order[0]]), 0);
+  int idx[3];
+  for (idx[order[0]] = 0; idx[order[0]] < n[order[0]]; ++idx[order[0]])
+    for (idx[order[1]] = 0; idx[order[1]] < n[order[1]]; ++idx[order[1]])
+      for (idx[order[2]] = 0; idx[order[2]] < n[order[2]]; ++idx[order[2]])
+        if (!removed_by_hole(cutouts, grid.coordinate(idx[0]), grid.coordinate(idx[1])))
+          ++count[static_cast<std::size_t>(idx[order[0]])];
+  return count;
+}
+
 ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
                             const std::vector<config::CutoutSpec>& cutouts) {
+  const int n[3] = {grid.nx, grid.ny, grid.nz};
+  return fill_specimen(grid, plies, cutouts, 0, n[slowest_axis(grid)]);
+}
+
+ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
+                            const std::vector<config::CutoutSpec>& cutouts, int first_plane,
+                            int end_plane) {
   std::vector<std::uint8_t> ply_of_layer(static_cast<std::size_t>(grid.nz));
   for (std::size_t p = 0; p < plies.size(); ++p)
     for (int k = 0; k < plies[p].num_layers; ++k)
       ply_of_layer[plies[p].first_layer + k] = static_cast<std::uint8_t>(p);
 
-  // Loop order: the shortest axis innermost, so neighbours along it are adjacent in memory and
-  // neighbours along the others are at most one "column" or "sheet" away.
   const int n[3] = {grid.nx, grid.ny, grid.nz};
-  int order[3] = {0, 1, 2};
-  std::stable_sort(order, order + 3, [&](int a, int b) { return n[a] > n[b]; });  // slowest first
+  const auto order = loop_order(grid);
 
   ParticleStore store;
-  const std::size_t capacity = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
+  const std::size_t capacity = static_cast<std::size_t>(std::max(0, end_plane - first_plane)) *
+                               static_cast<std::size_t>(n[order[1]]) * n[order[2]];
   store.site.reserve(3 * capacity);
   store.position.reserve(3 * capacity);
   store.ply.reserve(capacity);
   int idx[3];
-  for (idx[order[0]] = 0; idx[order[0]] < n[order[0]]; ++idx[order[0]]) {
+  for (idx[order[0]] = first_plane; idx[order[0]] < end_plane; ++idx[order[0]]) {
     for (idx[order[1]] = 0; idx[order[1]] < n[order[1]]; ++idx[order[1]]) {
       for (idx[order[2]] = 0; idx[order[2]] < n[order[2]]; ++idx[order[2]]) {
         const double x = grid.coordinate(idx[0]), y = grid.coordinate(idx[1]),
                      z = grid.coordinate(idx[2]);
-        bool removed = false;
-        for (const auto& c : cutouts)
-          if (c.kind == config::CutoutSpec::Kind::hole && inside_hole(c, x, y)) removed = true;
-        if (removed) continue;
+        if (removed_by_hole(cutouts, x, y)) continue;
         store.site.insert(store.site.end(), {idx[0], idx[1], idx[2]});
         store.position.insert(store.position.end(), {x, y, z});
         store.ply.push_back(ply_of_layer[idx[2]]);

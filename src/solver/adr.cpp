@@ -72,6 +72,13 @@ std::array<double, 5> Adr::evaluate(const std::vector<double>& u, double load_fa
                  first};
   equilibrium_.evaluate_forces(u, forces::BlockEpilogue{&AdrBlock::run, &block});
   std::array<double, 5> total{};
+  if (const auto* collective = equilibrium_.collective()) {
+    // The one damping coefficient of every process (docs/distributed.md): the blocks summed in
+    // global block order, the same bits as on one process.
+    collective->sum_blocks(block_sums_.empty() ? nullptr : block_sums_.front().data(),
+                           block_sums_.size(), 5, total.data());
+    return total;
+  }
   for (const auto& p : block_sums_)
     for (int k = 0; k < 5; ++k) total[k] += p[k];
   return total;
@@ -89,6 +96,8 @@ RelaxationStats Adr::relax(std::vector<double>& u, double load_factor,
   for (std::int64_t iter = iterations_so_far;; ++iter) {
     // Forces, residual and the step's one fixed-order reduction in one pass (evaluate).
     const bool first = iter == iterations_so_far;
+    if (const auto* collective = equilibrium_.collective())
+      collective->exchange_ghosts(u.data(), 3);
     const auto totals = evaluate(u, load_factor, first);
     const double residual = std::sqrt(totals[0]);
     const double reference = std::max({std::sqrt(totals[1]), std::sqrt(totals[2]),

@@ -27,7 +27,7 @@ Equilibrium::Equilibrium(const forces::LatticeView& view, const loading::Boundar
       inverse_mass_(3 * n_),
       force_(3 * n_),
       residual_(3 * n_),
-      shell_sums_(forces::kShellSumStride * n_),
+      shell_sums_(forces::kShellSumStride * forces::shell_sum_count(view)),
       dots_(n_) {
   for (double k : view.constants->k)
     max_spring_constant_ = std::max(max_spring_constant_, std::abs(k));

@@ -1,5 +1,6 @@
 #pragma once
 // The model built from a scene: lattice, plies, bonds, constants, boundary prescriptions.
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,10 +42,15 @@ struct Model {
   std::vector<std::optional<failure::Criterion>> material_criteria;
   std::optional<failure::Criterion> interface_criterion;
 
+  // A distributed run's part (ModelPart): the owned particles and the ghosts next to them, whose
+  // shell sums the force pass computes (forces::LatticeView::num_with_shell_sums); 0 otherwise.
+  std::size_t num_with_shell_sums = 0;
+
   double particle_volume() const { return 8.0 * grid.radius * grid.radius * grid.radius; }
   forces::LatticeView view() const {
     auto v = forces::make_view(bonds, particles.ply.data(), particles.num_owned, constants);
     if (!contact.empty()) v.contact = &contact;
+    v.num_with_shell_sums = num_with_shell_sums;
     return v;
   }
 };
@@ -56,8 +62,19 @@ std::size_t estimate_memory_bytes(std::size_t sites);
 /// Available physical memory (MemAvailable), or 0 if unknown.
 std::size_t available_memory_bytes();
 
-/// Build and check the model. Throws InputError with the offending config field.
-Model build_model(const config::Scene& scene);
+/// One process's part of the specimen in a distributed run (app/distributed_run.hpp): its
+/// particles (owned first, then the ghost margin) and their boundary prescriptions, in place of the
+/// whole lattice's; build_model builds the bonds and the rest on them.
+struct ModelPart {
+  std::function<lattice::ParticleStore(const lattice::Grid&,
+                                       const std::vector<lattice::PlyLayers>&)>
+      particles;
+  std::function<loading::Boundary(const lattice::Grid&, const lattice::ParticleStore&)> boundary;
+};
+
+/// Build and check the model (of the whole specimen, or of `part`). Throws InputError with the
+/// offending config field.
+Model build_model(const config::Scene& scene, const ModelPart* part = nullptr);
 
 /// The model's failure data in the narrow form the failure layer takes (failure/failure.hpp).
 failure::FailureInputs failure_inputs(const Model& model);

@@ -12,6 +12,7 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/app/observer.hpp"
+#include "lpm/core/collective.hpp"
 #include "lpm/failure/failure.hpp"
 #include "lpm/output/history.hpp"
 #include "lpm/output/run_state.hpp"
@@ -24,6 +25,11 @@ struct RunOptions {
   int threads = 1;                         // reported in summary.json
   bool quiet = false;                      // no progress line, no solver notes
   const std::atomic<int>* stop_signal = nullptr;  // set asynchronously by SIGINT/SIGTERM
+  // A distributed run (app/distributed_run.hpp, docs/distributed.md): the model is this process's
+  // part; the solver's ghost exchange and every global sum go through `collective`. Null: one
+  // process, the whole lattice.
+  const core::Collective* collective = nullptr;
+  std::int64_t total_particles = 0, total_bonds = 0;  // of the whole lattice, for summary.json
 };
 
 /// The run state is the record a checkpoint stores (output/run_state.hpp); the driver owns one.
@@ -120,6 +126,8 @@ class Simulation {
   /// Append `row` with the running totals (external work, released energy) and its wall time.
   void record_row(output::HistoryRow row);
   double loaded_force(const output::HistoryRow& row) const;
+  /// Members of boundary group `g` over every process (this model's owned ones on one process).
+  double group_size(std::size_t g) const;
   RunSummary summarize() const;
   void progress_line(double load_factor, std::int64_t iterations, double residual, bool final);
   [[noreturn]] void fail_step(const std::string& message);

@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "lpm/core/collective.hpp"
+
 namespace lpm::core {
 
 inline constexpr std::size_t kReductionBlock = 2048;
@@ -20,6 +22,11 @@ class FixedOrderSum {
  public:
   explicit FixedOrderSum(std::size_t n)
       : n_(n), partial_((n + kReductionBlock - 1) / kReductionBlock) {}
+  /// Over a process's owned particles of a distributed run: the totals are global
+  /// (core/collective.hpp), the same bits on every process and for any number of them.
+  FixedOrderSum(std::size_t n, const Collective* collective) : FixedOrderSum(n) {
+    collective_ = collective;
+  }
 
   /// body(i, acc) adds particle i's contributions into acc[0..K-1].
   template <class Body>
@@ -35,6 +42,11 @@ class FixedOrderSum {
       partial_[static_cast<std::size_t>(blk)] = acc;
     }
     std::array<double, K> total{};
+    if (collective_) {
+      collective_->sum_blocks(partial_.empty() ? nullptr : partial_.front().data(), partial_.size(),
+                              K, total.data());
+      return total;
+    }
     for (const auto& p : partial_)
       for (int k = 0; k < K; ++k) total[k] += p[k];
     return total;
@@ -42,7 +54,10 @@ class FixedOrderSum {
 
  private:
   std::size_t n_;
+  static_assert(sizeof(std::array<double, K>) == K * sizeof(double),
+                "the partials are handed to Collective::sum_blocks as one flat array");
   std::vector<std::array<double, K>> partial_;
+  const Collective* collective_ = nullptr;
 };
 
 }  // namespace lpm::core

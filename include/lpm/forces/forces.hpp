@@ -3,10 +3,12 @@
 // S = Σ δl and W = Σ T δl; pass 2 computes every bond's tension and sums particle forces.
 // OpenMP over particles, each particle writes only its own entries: no atomics, and results do
 // not depend on the thread count.
+#include <algorithm>
 #include <cstdint>
 #include <span>
 
 #include "lpm/bonds/bond_table.hpp"
+#include "lpm/core/collective.hpp"
 #include "lpm/forces/contact.hpp"
 
 namespace lpm::forces {
@@ -22,7 +24,16 @@ struct LatticeView {
   const bonds::BondConstants* constants = nullptr;
   const std::uint8_t* weight = nullptr;  // surface-correction bits per bond end, or null (all 1)
   const ContactSet* contact = nullptr;   // crack-face contact (lattice.contact), or null (off)
+  // A distributed run (docs/distributed.md): pass 1 runs over the first num_with_shell_sums
+  // particles, the owned ones and the ghosts next to them, whose rows are complete, so that pass 2
+  // of an owned particle finds its neighbours' shell sums. 0: num_particles.
+  std::size_t num_with_shell_sums = 0;
 };
+
+/// Particles whose shell sums pass 1 computes (the length of the shell-sum array / 4).
+inline std::size_t shell_sum_count(const LatticeView& v) {
+  return std::max(v.num_particles, v.num_with_shell_sums);
+}
 
 /// Weight of bond end b at its own particle and at its mate (1, or 2 under the surface
 /// correction): every constant of an end and its contribution to the shell sums scale with it.
@@ -68,8 +79,9 @@ void internal_forces(const LatticeView& view, const double* displacement, double
                      double* force, const BlockEpilogue& epilogue);
 
 /// Total strain energy E = Σ_p Σ_s U_p,s (docs/theory.md §2), fixed-order sum. Needs the shell
-/// sums.
-double strain_energy(const LatticeView& view, const double* displacement, const double* shell_sums);
+/// sums. With `collective` (a distributed run), the sum over every process's owned particles.
+double strain_energy(const LatticeView& view, const double* displacement, const double* shell_sums,
+                     const core::Collective* collective = nullptr);
 
 /// Per-particle energy (for tests and output).
 void particle_energy(const LatticeView& view, const double* displacement, const double* shell_sums,

@@ -46,4 +46,20 @@ struct ParticleStore {
 ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
                             const std::vector<config::CutoutSpec>& cutouts);
 
+/// The axis that varies slowest in fill_specimen's order: the longest one (the first on a tie).
+/// A range of its lattice planes is a contiguous range of the particle order.
+int slowest_axis(const Grid& grid);
+
+/// Particles in each lattice plane across the slowest axis (sites not removed by a hole), in
+/// order: the partition of a distributed run (docs/distributed.md) reads the particle order from
+/// it without building the lattice.
+std::vector<std::int64_t> particles_per_plane(const Grid& grid,
+                                              const std::vector<config::CutoutSpec>& cutouts);
+
+/// fill_specimen restricted to the planes [first_plane, end_plane) across the slowest axis: the
+/// same particles, in the same order, as that stretch of the whole store.
+ParticleStore fill_specimen(const Grid& grid, const std::vector<PlyLayers>& plies,
+                            const std::vector<config::CutoutSpec>& cutouts, int first_plane,
+                            int end_plane);
+
 }  // namespace lpm::lattice

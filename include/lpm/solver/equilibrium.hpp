@@ -64,6 +64,10 @@ class Equilibrium {
   /// Absolute residual floor: a force from a strain of ~1e-14.
   double force_scale() const { return force_scale_; }
   double max_spring_constant() const { return max_spring_constant_; }  // max |k|, plies × dirs
+  /// A distributed run (docs/distributed.md): the ghost exchange before each force pass and the
+  /// global sums of the solvers go through `collective` (null: a single process, the default).
+  void set_collective(const core::Collective* collective) { collective_ = collective; }
+  const core::Collective* collective() const { return collective_; }
   /// Total force evaluations so far.
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
@@ -80,6 +84,7 @@ class Equilibrium {
   std::vector<std::uint8_t> frozen_;
   std::uint64_t bond_state_revision_ = 0;
   bool early_exit_asked_ = false;
+  const core::Collective* collective_ = nullptr;
 };
 
 }  // namespace lpm::solver

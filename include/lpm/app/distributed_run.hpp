@@ -1,0 +1,24 @@
+#pragma once
+// The run driver of a distributed run (docs/distributed.md), built with LPM_WITH_MPI: every
+// process of `mpirun -np N lpm-dr --config ...` calls it with the same request. Each builds its
+// slab of the lattice with a two-plane ghost margin (distributed/partition.hpp), runs the same
+// Simulation as a single process with the ghost exchange and the global sums going through the
+// communicator, and rank 0 alone writes history.csv and summary.json. What is not distributed yet
+// (failure, checkpoints, VTK, profiles, the Newton solvers, restart) is refused with an InputError
+// naming the field, on every process alike.
+#include <iosfwd>
+
+#include "lpm/app/run.hpp"
+#include "lpm/distributed/communicator.hpp"
+
+namespace lpm::app {
+
+/// --validate: build every process's part and print the decomposition (rank 0); runs nothing.
+void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
+                          std::ostream& out);
+
+/// Run the scene on every process of `comm`; the closing report on `out` (rank 0).
+RunSummary run_distributed(const RunRequest& request, distributed::Communicator& comm,
+                           std::ostream& out);
+
+}  // namespace lpm::app

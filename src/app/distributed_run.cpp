@@ -1,0 +1,181 @@
+#include "lpm/app/distributed_run.hpp"
+
+#include <omp.h>
+
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "lpm/app/model.hpp"
+#include "lpm/app/outputs.hpp"
+#include "lpm/config/scene.hpp"
+#include "lpm/distributed/boundary.hpp"
+#include "lpm/output/atomic_file.hpp"
+
+namespace lpm::app {
+
+namespace {
+
+// What this slice distributes (docs/distributed.md, "Not distributed yet"): an elastic ADR run.
+void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest& request) {
+  auto refuse = [](const std::string& field, const std::string& why) {
+    throw InputError(field + ": " + why +
+                     " is not distributed yet (docs/distributed.md); run the scene on one process "
+                     "(the lpm-dr of the default build)");
+  };
+  if (scene.failure.enabled) refuse("failure.enabled", "bond failure");
+  if (scene.solver.method != config::SolverMethod::adr)
+    refuse("solver.method", std::string("a distributed run uses \"adr\"; \"") +
+                                std::string(config::solver_method_name(scene.solver.method)) +
+                                "\"");
+  if (scene.contact) refuse("lattice.contact", "crack-face contact");
+  if (scene.output.vtk_every > 0)
+    refuse("output.vtk_every", "VTK output (set it to 0); the .pvtu writer");
+  if (scene.output.checkpoint_every > 0)
+    refuse("output.checkpoint_every", "checkpointing (set it to 0); the parallel HDF5 writer");
+  if (!scene.output.profiles.empty()) refuse("output.profiles", "profile output");
+  if (request.restart) refuse("--restart", "restarting from a checkpoint");
+  if (request.keep_checkpoints) refuse("--keep-checkpoints", "checkpointing");
+}
+
+struct Part {
+  Model model;
+  distributed::LocalLayout layout;
+};
+
+// Every step agreed by all processes (Communicator::agree), so that bad input makes every one of
+// them throw the same InputError and exit 2.
+Part build_part(const RunRequest& request, distributed::Communicator& comm) {
+  omp_set_num_threads(request.threads);
+  const std::string config = request.config.string();
+  const auto scene = comm.agree([&] {
+    auto s = config::load_scene(config);
+    refuse_what_is_not_distributed(s, request);
+    return s;
+  });
+  auto named = [&](auto&& work) {  // errors name the file, as in app/run.cpp
+    return comm.agree([&] {
+      try {
+        return work();
+      } catch (const InputError& e) {
+        throw InputError(config + ": " + e.what());
+      }
+    });
+  };
+  // The grid as build_model makes it; its errors are the same on every process.
+  const auto grid_and_layers = named([&] {
+    std::vector<lattice::PlyLayers> layers;
+    std::vector<double> thickness;
+    std::vector<std::string> warnings;
+    for (const auto& ply : scene.plies) thickness.push_back(ply.thickness);
+    auto grid =
+        lattice::make_grid(scene.radius, scene.length, scene.width, thickness, layers, warnings);
+    return std::make_pair(grid, layers);
+  });
+  const auto& [grid, layers] = grid_and_layers;
+  comm.set_partition(named([&] {
+    return distributed::make_partition(lattice::particles_per_plane(grid, scene.cutouts),
+                                       lattice::slowest_axis(grid), comm.size());
+  }));
+  const auto layout = distributed::local_layout(comm.partition(), comm.rank());
+  auto particles = comm.agree([&] {
+    return distributed::arrange(
+        lattice::fill_specimen(grid, layers, scene.cutouts, layout.first_plane, layout.end_plane),
+        comm.partition(), layout);
+  });
+  std::vector<std::int64_t> group_sizes = distributed::owned_members(scene.groups, grid, particles);
+  for (auto& n : group_sizes) n = comm.sum(n);
+  ModelPart part;
+  part.particles = [&](const lattice::Grid&, const std::vector<lattice::PlyLayers>&) {
+    return std::move(particles);
+  };
+  part.boundary = [&](const lattice::Grid& g, const lattice::ParticleStore& p) {
+    return distributed::make_boundary(scene.groups, g, p, group_sizes);
+  };
+  Part result{named([&] { return build_model(scene, &part); }), layout};
+  result.model.num_with_shell_sums = static_cast<std::size_t>(layout.num_with_shell_sums());
+  return result;
+}
+
+std::filesystem::path output_directory(const RunRequest& request, const Model& model) {
+  return request.output ? *request.output : model.scene.output.directory;
+}
+
+std::string describe_decomposition(const distributed::Communicator& comm,
+                                   const distributed::LocalLayout& layout) {
+  static constexpr const char* axis[] = {"x", "y", "z"};
+  const auto& p = comm.partition();
+  std::ostringstream out;
+  out << "distributed: " << comm.size() << " process(es) x " << omp_get_max_threads()
+      << " thread(s); " << p.num_particles() << " particles cut across " << axis[p.axis] << " ("
+      << p.num_planes() << " planes) into whole reduction blocks of " << core::kReductionBlock
+      << "; process 0 owns " << layout.owned.size() << " with "
+      << layout.num_particles() - layout.owned.size() << " ghosts, " << comm.halo_bytes(3)
+      << " B per ghost exchange\n";
+  return out.str();
+}
+
+}  // namespace
+
+void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
+                          std::ostream& out) {
+  const auto part = build_part(request, comm);
+  if (comm.rank() == 0) {
+    out << describe_model(part.model);
+    out << describe_decomposition(comm, part.layout);
+    out << "ok: the scene is valid\n";
+  }
+}
+
+RunSummary run_distributed(const RunRequest& request, distributed::Communicator& comm,
+                           std::ostream& out) {
+  auto part = build_part(request, comm);
+  auto& model = part.model;
+  const auto directory = output_directory(request, model);
+  const bool writer = comm.rank() == 0;
+  comm.agree([&] {
+    if (writer)
+      output::ensure_writable_directory(
+          directory, request.output ? "--output" : request.config.string() + ": output.directory");
+  });
+  if (writer && !request.quiet)
+    for (const auto& w : model.warnings) std::cerr << "warning: " << w << "\n";
+
+  RunOptions options;
+  options.output_directory = directory;
+  options.threads = request.threads;
+  options.quiet = request.quiet || !writer;
+  options.collective = &comm;
+  options.total_particles = comm.partition().num_particles();
+  options.total_bonds =
+      comm.sum(static_cast<std::int64_t>(model.bonds.row_begin[model.particles.num_owned])) / 2;
+
+  Simulation simulation(model, options);
+  HistoryFile history;
+  SummaryFile summary_file;
+  if (writer) {
+    remove_stale_temporaries(directory);
+    simulation.add_observer(history);
+    simulation.add_observer(summary_file);
+  }
+  for (RunObserver* observer : request.observers) simulation.add_observer(*observer);
+  const RunSummary summary = simulation.run();
+
+  if (writer) {
+    char line[256];
+    std::snprintf(line, sizeof line, ": %lld particles, %d rows, %lld iterations, %.2f s\n",
+                  static_cast<long long>(options.total_particles), summary.rows,
+                  static_cast<long long>(summary.total_iterations), summary.wall_seconds);
+    out << model.scene.title << line;
+    std::snprintf(
+        line, sizeof line,
+        "peak load %.6g at displacement %.6g; initial stiffness %.6g; broken bonds %lld\n",
+        summary.peak_load, summary.peak_displacement, summary.initial_stiffness,
+        static_cast<long long>(summary.broken_bonds));
+    out << line << describe_decomposition(comm, part.layout);
+    out << "output: " << directory.string() << "\n";
+  }
+  return summary;
+}
+
+}  // namespace lpm::app

@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""The mpi tests (label mpi, registered with LPM_WITH_MPI; docs/distributed.md).
+
+compare  run the scene with the single-process build (lpm-dr-serial) and with mpirun
+         --oversubscribe -np N lpm-dr for each N; every history.csv row must equal the serial
+         one in every column but wall_seconds, character for character (the columns print
+         %.17g, which round-trips a double: the same text is the same bits), and summary.json
+         must report the ranks, the threads and the serial particle and iteration counts.
+refuse   run a bad scene on N processes: every process must exit 2, and one message (rank 0's)
+         must name the field.
+"""
+import argparse
+import csv
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+
+def run(cmd, **kw):
+    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+
+
+def history(directory):
+    with open(directory / "history.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    keep = [k for k, name in enumerate(header) if name != "wall_seconds"]
+    return [header[k] for k in keep], [[row[k] for k in keep] for row in body]
+
+
+def compare(args):
+    work = pathlib.Path(args.workdir)
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    env = dict(os.environ, OMP_WAIT_POLICY="passive")
+    serial_dir = work / "serial"
+    r = run([args.serial, "--config", args.config, "--output", str(serial_dir), "--threads",
+             str(args.threads), "--quiet"], env=env)
+    if r.returncode != 0:
+        print(r.stdout, r.stderr)
+        sys.exit(f"the serial run failed (exit {r.returncode})")
+    header, serial = history(serial_dir)
+    serial_summary = json.loads((serial_dir / "summary.json").read_text())
+    if len(serial) < 2:
+        sys.exit(f"the serial run recorded {len(serial)} rows; the test needs a loaded history")
+    failures = []
+    for n in args.ranks:
+        out = work / f"np{n}"
+        r = run([args.mpirun, "--oversubscribe", "-np", str(n), args.binary, "--config",
+                 args.config, "--output", str(out), "--threads", str(args.threads), "--quiet"],
+                env=env)
+        if r.returncode != 0:
+            failures.append(f"-np {n}: exit {r.returncode}\n{r.stdout}\n{r.stderr}")
+            continue
+        h, rows = history(out)
+        if h != header:
+            failures.append(f"-np {n}: header {h} != {header}")
+        if len(rows) != len(serial):
+            failures.append(f"-np {n}: {len(rows)} rows, serial {len(serial)}")
+        for k, (a, b) in enumerate(zip(rows, serial)):
+            for name, x, y in zip(header, a, b):
+                if x != y:
+                    failures.append(f"-np {n}: row {k + 1} {name}: {x} != serial {y}")
+        summary = json.loads((out / "summary.json").read_text())
+        for key, expected in (("ranks", n), ("threads", args.threads),
+                              ("particles", serial_summary["particles"]),
+                              ("bonds", serial_summary["bonds"]),
+                              ("total_iterations", serial_summary["total_iterations"])):
+            if summary.get(key) != expected:
+                failures.append(f"-np {n}: summary.json {key} = {summary.get(key)}, expected "
+                                f"{expected}")
+        print(f"-np {n}: {len(rows)} rows, {summary.get('total_iterations')} iterations, "
+              f"{'identical to' if not failures else 'compared with'} the serial history")
+    if failures:
+        print("\n".join(failures[:40]))
+        sys.exit(f"{len(failures)} difference(s)")
+    print(f"bitwise identical to the serial build for -np {' '.join(map(str, args.ranks))}")
+
+
+def refuse(args):
+    work = pathlib.Path(args.workdir)
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    scene = args.config
+    if args.set:
+        # "--set failure.enabled=true": the test scene with one field changed.
+        text = pathlib.Path(args.config).read_text()
+        body = json.loads("\n".join(l for l in text.splitlines() if not l.lstrip().startswith("//")))
+        key, value = args.set.split("=", 1)
+        node = body
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = json.loads(value)
+        scene = str(work / "bad.json")
+        pathlib.Path(scene).write_text(json.dumps(body, indent=1))
+    codes = work / "codes"
+    # Each process reports its own exit code, so that "every process exits 2" is what is checked.
+    inner = (f'"{args.binary}" --config "{scene}" --output "{work / "out"}" --threads 1 --quiet; '
+             f'echo "$? $OMPI_COMM_WORLD_RANK" >> "{codes}"')
+    r = run([args.mpirun, "--oversubscribe", "-np", str(args.np), "sh", "-c", inner],
+            env=dict(os.environ, OMP_WAIT_POLICY="passive"))
+    lines = codes.read_text().split() if codes.exists() else []
+    exits = sorted(zip(lines[1::2], lines[0::2]))
+    if [e for _, e in exits] != ["2"] * args.np:
+        sys.exit(f"expected exit 2 from all {args.np} processes, got {exits}\n{r.stderr}")
+    messages = [l for l in r.stderr.splitlines() if l.startswith("lpm-dr: error:")]
+    if len(messages) != 1 or args.expect not in messages[0]:
+        sys.exit(f"expected one message naming '{args.expect}', got:\n{r.stderr}")
+    print(f"all {args.np} processes exit 2: {messages[0]}")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+    for name in ("compare", "refuse"):
+        s = sub.add_parser(name)
+        s.add_argument("--mpirun", required=True)
+        s.add_argument("--binary", required=True)
+        s.add_argument("--config", required=True)
+        s.add_argument("--workdir", required=True)
+    c = sub.choices["compare"]
+    c.add_argument("--serial", required=True)
+    c.add_argument("--ranks", type=int, nargs="+", default=[1, 2, 3])
+    c.add_argument("--threads", type=int, default=1)
+    f = sub.choices["refuse"]
+    f.add_argument("--np", type=int, default=3)
+    f.add_argument("--set", help="FIELD=JSON: change one field of the scene")
+    f.add_argument("--expect", required=True, help="text the message must contain")
+    args = p.parse_args()
+    compare(args) if args.command == "compare" else refuse(args)
+
+
+if __name__ == "__main__":
+    main()

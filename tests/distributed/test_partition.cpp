@@ -1,0 +1,235 @@
+// The decomposition of a distributed run (distributed/partition.hpp, docs/distributed.md), in one
+// process: every process's part, built on its own, gives the single-process forces, masses and
+// prescriptions of its owned particles bit for bit once its ghosts hold the owners' values, and
+// the exchange plan delivers each ghost exactly once from its owner. The runs over MPI are the
+// `mpi` tests (tests/distributed/compare_ranks.py).
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <map>
+#include <tuple>
+
+#include "../support/scenes.hpp"
+#include "lpm/core/error.hpp"
+#include "lpm/core/reduce.hpp"
+#include "lpm/distributed/boundary.hpp"
+#include "lpm/distributed/partition.hpp"
+#include "lpm/solver/equilibrium.hpp"
+
+using namespace lpm;
+
+namespace {
+
+// A [0/90/90/0] block 48 x 16 x 8 (R = 0.5) with a hole off the centre line, surface correction
+// on (its bond weights read the ghosts' neighbours and prescriptions), a clamped and a pulled end
+// and a force on a box: 5 872 particles, 3 reduction blocks.
+std::string scene_json() {
+  std::string scene = test::with_surface_correction(test::block_scene(
+      48, 16,
+      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2},
+          {"material": "IM7", "angle": 90, "thickness": 2}, {"material": "IM7", "angle": 0, "thickness": 2}])",
+      R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
+          {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.05}},
+          {"name": "push", "region": {"box": [[20, 0, 7], [30, 16, 8]]}, "force": {"z": -3.0}}])"));
+  const std::string key = R"("width": 16)";
+  scene.replace(
+      scene.find(key), key.size(),
+      R"("width": 16, "cutouts": [{"type": "hole", "center": [21.0, 7.0], "radius": 3.3}])");
+  return scene;
+}
+
+struct Setup {
+  config::Scene scene;
+  lattice::Grid grid;
+  std::vector<lattice::PlyLayers> layers;
+  app::Model whole;
+};
+
+Setup make_setup() {
+  Setup s;
+  s.scene = config::parse_scene(scene_json(), "test.json");
+  std::vector<double> thickness;
+  std::vector<std::string> warnings;
+  for (const auto& ply : s.scene.plies) thickness.push_back(ply.thickness);
+  s.grid = lattice::make_grid(s.scene.radius, s.scene.length, s.scene.width, thickness, s.layers,
+                              warnings);
+  s.whole = app::build_model(s.scene);
+  return s;
+}
+
+distributed::SlabPartition partition_of(const Setup& s, int processes) {
+  return distributed::make_partition(lattice::particles_per_plane(s.grid, s.scene.cutouts),
+                                     lattice::slowest_axis(s.grid), processes);
+}
+
+lattice::ParticleStore store_of(const Setup& s, const distributed::SlabPartition& p,
+                                const distributed::LocalLayout& l) {
+  return distributed::arrange(
+      lattice::fill_specimen(s.grid, s.layers, s.scene.cutouts, l.first_plane, l.end_plane), p, l);
+}
+
+// Global particle index of every entry of a process's store.
+std::vector<std::int64_t> global_of_local(const distributed::LocalLayout& l) {
+  std::vector<std::int64_t> g;
+  for (auto i = l.owned.begin; i < l.owned.end; ++i) g.push_back(i);
+  for (const auto& seg : l.ghosts)
+    for (auto i = seg.begin; i < seg.end; ++i) g.push_back(i);
+  return g;
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("the particle order is cut into whole reduction blocks, in rank order") {
+  const auto s = make_setup();
+  const auto n = static_cast<std::int64_t>(s.whole.particles.size());
+  const auto block = static_cast<std::int64_t>(core::kReductionBlock);
+  for (int processes = 1; processes <= 3; ++processes) {
+    const auto p = partition_of(s, processes);
+    CHECK(p.num_particles() == n);
+    std::int64_t next = 0;
+    for (const auto& r : p.owned) {
+      CHECK(r.begin == next);
+      CHECK(r.begin % block == 0);
+      CHECK(r.size() > 0);
+      next = r.end;
+    }
+    CHECK(next == n);
+  }
+  // More processes than blocks: every process must own a whole block.
+  try {
+    partition_of(s, 4);
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("at most 3 process(es)") != std::string::npos);
+  }
+}
+
+TEST_CASE("a process's planes are the whole store's particles in the same order") {
+  const auto s = make_setup();
+  const auto p = partition_of(s, 3);
+  for (int r = 0; r < 3; ++r) {
+    const auto l = distributed::local_layout(p, r);
+    const auto store = store_of(s, p, l);
+    const auto global = global_of_local(l);
+    REQUIRE(store.size() == global.size());
+    CHECK(store.num_owned == static_cast<std::size_t>(l.owned.size()));
+    for (std::size_t k = 0; k < store.size(); ++k) {
+      const auto g = static_cast<std::size_t>(global[k]);
+      for (int a = 0; a < 3; ++a) CHECK(store.site[3 * k + a] == s.whole.particles.site[3 * g + a]);
+      CHECK(store.ply[k] == s.whole.particles.ply[g]);
+    }
+  }
+}
+
+TEST_CASE("each process's part gives the single-process forces, masses and loads bit for bit") {
+  const auto s = make_setup();
+  const std::size_t n = s.whole.particles.size();
+  const auto u = test::random_field(3 * n, 2e-3, 11);
+  const auto whole_view = s.whole.view();
+  std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
+  forces::internal_forces(whole_view, u.data(), sums.data(), f.data());
+  const solver::Equilibrium whole_equilibrium(whole_view, s.whole.boundary);
+
+  for (int processes = 1; processes <= 3; ++processes) {
+    CAPTURE(processes);
+    const auto p = partition_of(s, processes);
+    // The groups' global sizes, as the processes sum them.
+    std::vector<std::int64_t> sizes(s.scene.groups.size(), 0);
+    std::vector<lattice::ParticleStore> stores;
+    for (int r = 0; r < processes; ++r) {
+      stores.push_back(store_of(s, p, distributed::local_layout(p, r)));
+      const auto owned = distributed::owned_members(s.scene.groups, s.grid, stores.back());
+      for (std::size_t g = 0; g < sizes.size(); ++g) sizes[g] += owned[g];
+    }
+    for (int r = 0; r < processes; ++r) {
+      CAPTURE(r);
+      const auto l = distributed::local_layout(p, r);
+      app::ModelPart part;
+      part.particles = [&](const lattice::Grid&, const std::vector<lattice::PlyLayers>&) {
+        return stores[static_cast<std::size_t>(r)];
+      };
+      part.boundary = [&](const lattice::Grid& g, const lattice::ParticleStore& particles) {
+        return distributed::make_boundary(s.scene.groups, g, particles, sizes);
+      };
+      auto local = app::build_model(s.scene, &part);
+      local.num_with_shell_sums = static_cast<std::size_t>(l.num_with_shell_sums());
+      const auto global = global_of_local(l);
+      const std::size_t m = local.particles.size();
+      std::vector<double> local_u(3 * m);
+      for (std::size_t k = 0; k < m; ++k)
+        for (int a = 0; a < 3; ++a)
+          local_u[3 * k + a] = u[3 * static_cast<std::size_t>(global[k]) + a];
+      const auto view = local.view();
+      std::vector<double> local_sums(forces::kShellSumStride * forces::shell_sum_count(view));
+      std::vector<double> local_f(3 * local.particles.num_owned);
+      forces::internal_forces(view, local_u.data(), local_sums.data(), local_f.data());
+      const solver::Equilibrium equilibrium(view, local.boundary);
+      std::size_t differ = 0;
+      for (std::size_t k = 0; k < local.particles.num_owned; ++k) {
+        const auto g = static_cast<std::size_t>(global[k]);
+        for (int a = 0; a < 3; ++a) {
+          const std::size_t dof = 3 * k + a, whole_dof = 3 * g + a;
+          differ += !same_bits(local_f[dof], f[whole_dof]);
+          differ += !same_bits(equilibrium.inverse_masses()[dof],
+                               whole_equilibrium.inverse_masses()[whole_dof]);
+          differ += local.boundary.dof_kind[dof] != s.whole.boundary.dof_kind[whole_dof];
+          differ += !same_bits(local.boundary.applied_force[dof],
+                               s.whole.boundary.applied_force[whole_dof]);
+        }
+      }
+      CHECK(differ == 0);
+      // Group members: the owned ones, in global order.
+      for (std::size_t grp = 0; grp < local.boundary.groups.size(); ++grp)
+        for (const auto member : local.boundary.groups[grp].members)
+          CHECK(static_cast<std::size_t>(member) < local.particles.num_owned);
+    }
+  }
+}
+
+TEST_CASE("the exchange plan fills every ghost once, from its owner") {
+  const auto s = make_setup();
+  for (int processes = 2; processes <= 3; ++processes) {
+    CAPTURE(processes);
+    const auto p = partition_of(s, processes);
+    std::vector<std::vector<double>> values;
+    std::vector<std::vector<std::int64_t>> global;
+    std::vector<distributed::ExchangePlan> plans;
+    for (int r = 0; r < processes; ++r) {
+      const auto l = distributed::local_layout(p, r);
+      global.push_back(global_of_local(l));
+      values.emplace_back(global.back().size(), -1.0);  // ghosts unknown
+      for (std::int64_t k = 0; k < l.owned.size(); ++k)
+        values.back()[static_cast<std::size_t>(k)] = static_cast<double>(l.owned.begin + k);
+      plans.push_back(distributed::exchange_plan(p, r));
+    }
+    // Deliver every send to the receive that matches it (sender, receiver, tag), as MPI does.
+    std::map<std::tuple<int, int, int>, distributed::Transfer> receives;
+    for (int r = 0; r < processes; ++r)
+      for (const auto& t : plans[static_cast<std::size_t>(r)].receives)
+        CHECK(receives.emplace(std::make_tuple(t.peer, r, t.tag), t).second);
+    std::size_t delivered = 0;
+    for (int r = 0; r < processes; ++r)
+      for (const auto& t : plans[static_cast<std::size_t>(r)].sends) {
+        const auto it = receives.find({r, t.peer, t.tag});
+        REQUIRE(it != receives.end());
+        REQUIRE(it->second.count == t.count);
+        auto& to = values[static_cast<std::size_t>(t.peer)];
+        const auto& from = values[static_cast<std::size_t>(r)];
+        for (std::int64_t k = 0; k < t.count; ++k) {
+          auto& slot = to[static_cast<std::size_t>(it->second.first + k)];
+          CHECK(slot == -1.0);  // once
+          slot = from[static_cast<std::size_t>(t.first + k)];
+        }
+        ++delivered;
+      }
+    CHECK(delivered == receives.size());
+    for (int r = 0; r < processes; ++r)
+      for (std::size_t k = 0; k < values[static_cast<std::size_t>(r)].size(); ++k)
+        CHECK(values[static_cast<std::size_t>(r)][k] ==
+              static_cast<double>(global[static_cast<std::size_t>(r)][k]));
+  }
+}
