@@ -15,6 +15,9 @@ endif()
 # bench_halo: the engine's ghost exchange against PETSc DMDA's on the same grid
 # (docs/distributed.md). Needs LPM_WITH_MPI and Debian petsc-dev (tools/setup mpi).
 if(LPM_WITH_MPI)
+  # bench_distributed: ADR sweeps per second of a distributed run (bench/mpi_scaling.py).
+  add_executable(bench_distributed bench_distributed.cpp)
+  target_link_libraries(bench_distributed PRIVATE lpm lpm_warnings)
   find_package(PkgConfig QUIET)
   if(PkgConfig_FOUND)
     pkg_check_modules(PETSC QUIET IMPORTED_TARGET PETSc)

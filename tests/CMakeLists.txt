@@ -60,7 +60,7 @@ if(LPM_WITH_MPI)
            COMMAND ${mpi_compare} refuse ${mpi_common} --set failure.enabled=true
                    --expect "failure.enabled" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/failure)
   add_test(NAME mpi/refuses-more-ranks-than-blocks
-           COMMAND ${mpi_compare} refuse ${mpi_common} --np 5 --expect "at most 4 process(es)"
+           COMMAND ${mpi_compare} refuse ${mpi_common} --np 6 --expect "at most 5 process(es)"
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/blocks)
   add_test(NAME mpi/refuses-bad-config
            COMMAND ${mpi_compare} refuse ${mpi_common} --set lattice.radius=0.07
@@ -69,7 +69,13 @@ if(LPM_WITH_MPI)
            COMMAND ${mpi_compare} refuse ${mpi_common}
                    --set "boundary=[{\"name\": \"nowhere\", \"region\": {\"box\": [[10, 10, 10], [11, 11, 11]]}, \"fix\": [\"x\"]}]"
                    --expect "boundary[0].region" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/group)
+  # Found by the last process alone (the x+ face is its own): the others must still exit 2.
+  add_test(NAME mpi/refuses-an-error-one-process-finds
+           COMMAND ${mpi_compare} refuse ${mpi_common}
+                   --set "boundary=[{\"name\": \"left\", \"region\": {\"face\": \"x-\"}, \"fix\": [\"x\"]}, {\"name\": \"right\", \"region\": {\"face\": \"x+\"}, \"displacement\": {\"x\": 0.006}}, {\"name\": \"again\", \"region\": {\"face\": \"x+\"}, \"fix\": [\"x\"]}]"
+                   --expect "already prescribed" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/one)
   set_tests_properties(mpi/ranks-give-the-serial-history mpi/ranks-times-threads
+                       mpi/refuses-an-error-one-process-finds
                        mpi/refuses-failure mpi/refuses-more-ranks-than-blocks mpi/refuses-bad-config
                        mpi/refuses-a-group-on-no-particle
                        PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 900)

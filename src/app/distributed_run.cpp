@@ -38,14 +38,11 @@ void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest
   if (request.keep_checkpoints) refuse("--keep-checkpoints", "checkpointing");
 }
 
-struct Part {
-  Model model;
-  distributed::LocalLayout layout;
-};
+}  // namespace
 
 // Every step agreed by all processes (Communicator::agree), so that bad input makes every one of
 // them throw the same InputError and exit 2.
-Part build_part(const RunRequest& request, distributed::Communicator& comm) {
+DistributedPart build_distributed_part(const RunRequest& request, distributed::Communicator& comm) {
   omp_set_num_threads(request.threads);
   const std::string config = request.config.string();
   const auto scene = comm.agree([&] {
@@ -92,10 +89,12 @@ Part build_part(const RunRequest& request, distributed::Communicator& comm) {
   part.boundary = [&](const lattice::Grid& g, const lattice::ParticleStore& p) {
     return distributed::make_boundary(scene.groups, g, p, group_sizes);
   };
-  Part result{named([&] { return build_model(scene, &part); }), layout};
+  DistributedPart result{named([&] { return build_model(scene, &part); }), layout};
   result.model.num_with_shell_sums = static_cast<std::size_t>(layout.num_with_shell_sums());
   return result;
 }
+
+namespace {
 
 std::filesystem::path output_directory(const RunRequest& request, const Model& model) {
   return request.output ? *request.output : model.scene.output.directory;
@@ -119,9 +118,10 @@ std::string describe_decomposition(const distributed::Communicator& comm,
 
 void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
                           std::ostream& out) {
-  const auto part = build_part(request, comm);
+  const auto part = build_distributed_part(request, comm);
   if (comm.rank() == 0) {
-    out << describe_model(part.model);
+    out << "process 0's part of the lattice (owned particles and ghosts):\n"
+        << describe_model(part.model);
     out << describe_decomposition(comm, part.layout);
     out << "ok: the scene is valid\n";
   }
@@ -129,7 +129,7 @@ void validate_distributed(const RunRequest& request, distributed::Communicator& 
 
 RunSummary run_distributed(const RunRequest& request, distributed::Communicator& comm,
                            std::ostream& out) {
-  auto part = build_part(request, comm);
+  auto part = build_distributed_part(request, comm);
   auto& model = part.model;
   const auto directory = output_directory(request, model);
   const bool writer = comm.rank() == 0;

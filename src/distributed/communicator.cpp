@@ -31,6 +31,7 @@ void Communicator::set_partition(SlabPartition partition) {
 }
 
 void Communicator::exchange_ghosts(double* values, int width) const {
+  const double start = MPI_Wtime();
   std::size_t k = 0;
   for (const auto& t : plan_.receives)
     MPI_Irecv(values + width * t.first, as_count(width * t.count), MPI_DOUBLE, t.peer, t.tag, comm_,
@@ -40,6 +41,7 @@ void Communicator::exchange_ghosts(double* values, int width) const {
               &requests_[k++]);
   MPI_Waitall(static_cast<int>(k), requests_.data(), MPI_STATUSES_IGNORE);
   ++exchanges_;
+  exchange_seconds_ += MPI_Wtime() - start;
 }
 
 std::int64_t Communicator::halo_bytes(int width) const {
@@ -50,6 +52,7 @@ std::int64_t Communicator::halo_bytes(int width) const {
 
 void Communicator::sum_blocks(const double* partials, std::size_t blocks, int width,
                               double* total) const {
+  const double start = MPI_Wtime();
   std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(counts.size(), 0);
   for (std::size_t q = 0; q < counts.size(); ++q) {
     counts[q] = block_counts_[q] * width;
@@ -64,6 +67,7 @@ void Communicator::sum_blocks(const double* partials, std::size_t blocks, int wi
   std::fill(total, total + width, 0.0);
   for (std::size_t b = 0; b < gathered_.size(); b += static_cast<std::size_t>(width))
     for (int k = 0; k < width; ++k) total[k] += gathered_[b + static_cast<std::size_t>(k)];
+  block_sum_seconds_ += MPI_Wtime() - start;
 }
 
 std::vector<double> Communicator::gather_in_order(const std::vector<double>& local) const {

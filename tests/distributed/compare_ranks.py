@@ -19,8 +19,15 @@ import subprocess
 import sys
 
 
+def mpi_env():
+    env = dict(os.environ, OMP_WAIT_POLICY="passive")
+    if os.geteuid() == 0:  # CI containers run as root; OpenMPI's mpirun refuses that unless told
+        env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    return env
+
+
 def run(cmd, **kw):
-    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+    return subprocess.run(cmd, capture_output=True, text=True, env=mpi_env(), **kw)
 
 
 def history(directory):
@@ -35,10 +42,9 @@ def compare(args):
     work = pathlib.Path(args.workdir)
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    env = dict(os.environ, OMP_WAIT_POLICY="passive")
     serial_dir = work / "serial"
     r = run([args.serial, "--config", args.config, "--output", str(serial_dir), "--threads",
-             str(args.threads), "--quiet"], env=env)
+             str(args.threads), "--quiet"])
     if r.returncode != 0:
         print(r.stdout, r.stderr)
         sys.exit(f"the serial run failed (exit {r.returncode})")
@@ -50,8 +56,7 @@ def compare(args):
     for n in args.ranks:
         out = work / f"np{n}"
         r = run([args.mpirun, "--oversubscribe", "-np", str(n), args.binary, "--config",
-                 args.config, "--output", str(out), "--threads", str(args.threads), "--quiet"],
-                env=env)
+                 args.config, "--output", str(out), "--threads", str(args.threads), "--quiet"])
         if r.returncode != 0:
             failures.append(f"-np {n}: exit {r.returncode}\n{r.stdout}\n{r.stderr}")
             continue
@@ -101,8 +106,7 @@ def refuse(args):
     # Each process reports its own exit code, so that "every process exits 2" is what is checked.
     inner = (f'"{args.binary}" --config "{scene}" --output "{work / "out"}" --threads 1 --quiet; '
              f'echo "$? $OMPI_COMM_WORLD_RANK" >> "{codes}"')
-    r = run([args.mpirun, "--oversubscribe", "-np", str(args.np), "sh", "-c", inner],
-            env=dict(os.environ, OMP_WAIT_POLICY="passive"))
+    r = run([args.mpirun, "--oversubscribe", "-np", str(args.np), "sh", "-c", inner])
     lines = codes.read_text().split() if codes.exists() else []
     exits = sorted(zip(lines[1::2], lines[0::2]))
     if [e for _, e in exits] != ["2"] * args.np:

@@ -13,6 +13,17 @@
 
 namespace lpm::app {
 
+/// One process's part of the scene: its model (owned particles, then the ghost margin) and where
+/// those sit in the global order.
+struct DistributedPart {
+  Model model;
+  distributed::LocalLayout layout;
+};
+
+/// Read the scene and build this process's part, every step agreed by all processes (bad input:
+/// the same InputError on every one). Sets the communicator's partition. Also for bench/.
+DistributedPart build_distributed_part(const RunRequest& request, distributed::Communicator& comm);
+
 /// --validate: build every process's part and print the decomposition (rank 0); runs nothing.
 void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
                           std::ostream& out);

@@ -33,8 +33,11 @@ class Communicator final : public core::Collective {
 
   /// Bytes one exchange of `width` doubles per particle receives on this process.
   std::int64_t halo_bytes(int width) const;
-  /// Ghost exchanges so far.
+  /// Ghost exchanges so far, and the seconds spent in them and in sum_blocks (waiting included:
+  /// a process that waits for a slower one shows the imbalance here).
   std::int64_t exchanges() const { return exchanges_; }
+  double exchange_seconds() const { return exchange_seconds_; }
+  double block_sum_seconds() const { return block_sum_seconds_; }
 
   /// Run `work` on every process and agree on its outcome: if it threw an InputError or a
   /// RunError on any process, every process throws the same (the error of the lowest such rank,
@@ -79,6 +82,7 @@ class Communicator final : public core::Collective {
   mutable std::vector<MPI_Request> requests_;
   mutable std::vector<double> gathered_;
   mutable std::int64_t exchanges_ = 0;
+  mutable double exchange_seconds_ = 0, block_sum_seconds_ = 0;
 };
 
 }  // namespace lpm::distributed
