@@ -1,7 +1,7 @@
 #pragma once
 // Simple-cubic sites filling the specimen, plies stacked in z (docs/theory.md §1, §6).
-// The particle store is laid out as an owned chunk followed by a halo (empty for now) so a later
-// domain decomposition can reuse it unchanged.
+// The particle store is laid out as an owned chunk followed by a halo: the ghost margin of one
+// process's part in a distributed run (distributed/partition.hpp), empty otherwise.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -34,7 +34,7 @@ Grid make_grid(double radius, double length, double width, const std::vector<dou
 
 struct ParticleStore {
   std::size_t num_owned = 0;
-  std::size_t num_halo = 0;        // reserved for domain decomposition; always 0 today
+  std::size_t num_halo = 0;        // ghosts of a distributed run's part; 0 otherwise
   std::vector<std::int32_t> site;  // 3 per particle: lattice indices (i, j, k)
   std::vector<double> position;    // 3 per particle: reference position
   std::vector<std::uint8_t> ply;   // ply index (bottom ply = 0)
