@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""1 process x 2 threads against 2 processes x 1 thread, side by side (docs/distributed.md).
+"""1 process x 2 threads against 2 processes x 1 thread (and 1 x 1), side by side
+(docs/distributed.md).
 
 The scene is --config (default configs/open_hole_coupon.json, about 1.3e5 particles) made elastic
 for ADR: failure off, solver.method adr, no VTK or checkpoints. bench_distributed runs a fixed
@@ -55,7 +56,7 @@ def main():
     load_at_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         scene = str(elastic_copy(args.config, pathlib.Path(tmp)))
-        layouts = {"1x2": (1, 2), "2x1": (2, 1)}
+        layouts = {"1x1": (1, 1), "1x2": (1, 2), "2x1": (2, 1)}
         runs = {name: [] for name in layouts}
         for _ in range(args.repeats):
             for name, (ranks, threads) in layouts.items():
