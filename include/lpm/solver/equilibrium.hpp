@@ -64,8 +64,9 @@ class Equilibrium {
   /// Absolute residual floor: a force from a strain of ~1e-14.
   double force_scale() const { return force_scale_; }
   double max_spring_constant() const { return max_spring_constant_; }  // max |k|, plies × dirs
-  /// A distributed run (docs/distributed.md): the ghost exchange before each force pass and the
-  /// global sums of the solvers go through `collective` (null: a single process, the default).
+  /// A distributed run (docs/distributed.md): ADR (solver/adr.cpp) exchanges the ghosts before
+  /// each force pass and sums its blocks through `collective`; the Newton methods do not yet (a
+  /// distributed run refuses them). Null: a single process, the default.
   void set_collective(const core::Collective* collective) { collective_ = collective; }
   const core::Collective* collective() const { return collective_; }
   /// Total force evaluations so far.
