@@ -148,13 +148,16 @@ Model build_model(const config::Scene& scene) {
   model.bonds = bonds::build_bonds(model.grid, model.particles, scene.cutouts);
   model.constants = bonds::make_bond_constants(scene.radius, springs, angles);
   model.boundary = loading::make_boundary(scene.groups, model.grid, model.particles);
-  if (scene.surface_correction) {
+  if (scene.surface_correction != config::FaceRule::off) {
     std::vector<std::uint8_t> prescribed_axes(model.particles.size(), 0);
     for (std::size_t i = 0; i < model.particles.size(); ++i)
       for (int a = 0; a < 3; ++a)
         if (model.boundary.dof_kind[3 * i + a] == loading::kPrescribed)
           prescribed_axes[i] |= static_cast<std::uint8_t>(1 << a);
-    bonds::apply_surface_correction(model.bonds, model.grid, model.particles, prescribed_axes);
+    if (scene.surface_correction == config::FaceRule::twin)
+      bonds::apply_surface_correction(model.bonds, model.grid, model.particles, prescribed_axes);
+    else
+      bonds::apply_mirror_correction(model.bonds, model.grid, model.particles, prescribed_axes);
   }
   if (scene.contact) {
     // Per ply and global axis: penalty · 2R · E_axis (a 90° ply has E1 along y).
@@ -214,9 +217,12 @@ std::string describe_model(const Model& m) {
   if (!m.bonds.weight.empty()) {
     std::size_t doubled = 0;
     for (auto w : m.bonds.weight) doubled += (w & 1);
-    out << "surface    correction on: " << doubled
+    out << "surface    correction \"twin\": " << doubled
         << " bond ends stand in for their missing collinear twin\n";
   }
+  if (!m.bonds.ghosts.empty())
+    out << "surface    correction \"mirror\": " << m.bonds.ghosts.num_slots()
+        << " bond ends stand in for missing bonds (mean of the opposite and the mirror bond)\n";
   out << "memory     about " << std::fixed << std::setprecision(1)
       << static_cast<double>(estimate_memory_bytes(m.particles.size())) / (1 << 20) << " MiB\n"
       << std::defaultfloat;

@@ -149,6 +149,108 @@ void apply_surface_correction(BondTable& bonds, const lattice::Grid& grid,
     if (bonds.weight[bonds.mate(b)] & 1) bonds.weight[b] |= 2;
 }
 
+namespace {
+
+// Which lattice sites hold a particle (holes remove some), as a predicate on site indices that
+// is false off the grid.
+class Occupancy {
+ public:
+  Occupancy(const lattice::Grid& grid, const lattice::ParticleStore& particles)
+      : nx_(grid.nx),
+        ny_(grid.ny),
+        nz_(grid.nz),
+        occupied_(static_cast<std::size_t>(nx_ * ny_ * nz_), 0) {
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      occupied_[index(particles.site[3 * i], particles.site[3 * i + 1],
+                      particles.site[3 * i + 2])] = 1;
+  }
+  bool operator()(long x, long y, long z) const {
+    return x >= 0 && x < nx_ && y >= 0 && y < ny_ && z >= 0 && z < nz_ && occupied_[index(x, y, z)];
+  }
+
+ private:
+  std::size_t index(long x, long y, long z) const {
+    return static_cast<std::size_t>((z * ny_ + y) * nx_ + x);
+  }
+  long nx_, ny_, nz_;
+  std::vector<std::uint8_t> occupied_;
+};
+
+std::uint8_t axes_of(const Direction& d) {
+  return static_cast<std::uint8_t>((d.dx != 0 ? 1 : 0) | (d.dy != 0 ? 2 : 0) | (d.dz != 0 ? 4 : 0));
+}
+
+}  // namespace
+
+void apply_mirror_correction(BondTable& bonds, const lattice::Grid& grid,
+                             const lattice::ParticleStore& particles,
+                             const std::vector<std::uint8_t>& prescribed_axes) {
+  const std::size_t n = particles.size();
+  const Occupancy occupied(grid, particles);
+  FaceGhosts& g = bonds.ghosts;
+  g = FaceGhosts{};
+  g.slot.assign(bonds.num_bond_ends(), 0);
+  // Slot 0: the neutral slot of every bond end that no ghost is made from.
+  g.local_weight.push_back(1.0);
+  g.sum_weight.push_back(1.0);
+  g.cross_begin.assign(2, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t* site = &particles.site[3 * i];
+    const std::uint32_t first = bonds.row_begin[i], last = bonds.row_begin[i + 1];
+    int end_of[kNumDirections];  // bond end of each direction present at i (row offset), or -1
+    std::fill(std::begin(end_of), std::end(end_of), -1);
+    for (std::uint32_t b = first; b < last; ++b)
+      end_of[bonds.direction[b]] = static_cast<int>(b - first);
+    // Ghost coefficients per row offset: Σ a, Σ a², and Σ a_b a_c for pairs.
+    double sum_a[kNumDirections] = {}, sum_a2[kNumDirections] = {};
+    double pair[kNumDirections][kNumDirections] = {};
+    const std::uint8_t prescribed = prescribed_axes.empty() ? 0 : prescribed_axes[i];
+    for (int d = 0; d < kNumDirections; ++d) {
+      if (end_of[d] >= 0) continue;
+      const auto& dir = kDirections[d];
+      // An occupied site without a bond: cut by a notch or a delamination, a crack.
+      if (occupied(site[0] + dir.dx, site[1] + dir.dy, site[2] + dir.dz)) continue;
+      if (prescribed & axes_of(dir)) continue;
+      const int step[3] = {dir.dx, dir.dy, dir.dz};
+      int mirror[3] = {dir.dx, dir.dy, dir.dz};
+      for (int a = 0; a < 3; ++a) {
+        if (step[a] == 0) continue;
+        const int axial[3] = {a == 0 ? step[a] : 0, a == 1 ? step[a] : 0, a == 2 ? step[a] : 0};
+        if (!occupied(site[0] + axial[0], site[1] + axial[1], site[2] + axial[2]))
+          mirror[a] = -step[a];
+      }
+      int partners[2], count = 0;
+      const int twin = end_of[opposite(d)];
+      if (twin >= 0) partners[count++] = twin;
+      const int m = direction_index(mirror[0], mirror[1], mirror[2]);
+      if (m >= 0 && m != d && m != opposite(d) && end_of[m] >= 0) partners[count++] = end_of[m];
+      if (count == 0) continue;  // e.g. a line through an edge with nothing to mirror
+      const double a = 1.0 / count;
+      for (int p = 0; p < count; ++p) {
+        sum_a[partners[p]] += a;
+        sum_a2[partners[p]] += a * a;
+        for (int q = 0; q < count; ++q)
+          if (q != p) pair[partners[p]][partners[q]] += a * a;
+      }
+    }
+    for (std::uint32_t b = first; b < last; ++b) {
+      const std::uint32_t r = b - first;
+      if (sum_a[r] == 0.0) continue;
+      g.slot[b] = static_cast<std::uint32_t>(g.local_weight.size());
+      g.local_weight.push_back(1.0 + sum_a2[r]);
+      g.sum_weight.push_back(1.0 + sum_a[r]);
+      for (std::uint32_t c = 0; c < last - first; ++c) {
+        if (pair[r][c] == 0.0) continue;
+        g.cross_end.push_back(first + c);
+        g.cross_weight.push_back(pair[r][c]);
+      }
+      g.cross_begin.push_back(static_cast<std::uint32_t>(g.cross_end.size()));
+    }
+  }
+  g.mate_slot.resize(bonds.num_bond_ends());
+  for (std::uint32_t b = 0; b < bonds.num_bond_ends(); ++b) g.mate_slot[b] = g.slot[bonds.mate(b)];
+}
+
 std::size_t count_pairs(const BondTable& bonds) {
   std::size_t intact = 0;
   for (auto s : bonds.state) intact += (s == kIntact);

@@ -419,7 +419,32 @@ json parse_json(const std::string& text, const std::string& file) {
   throw InputError(file + ": " + builder.error());
 }
 
+// lattice.surface_correction: a rule by name, or the booleans of the first version (true =
+// "twin", the only rule it had; false = "off").
+FaceRule face_rule(JsonObject& lattice) {
+  const auto& value = lattice.raw("surface_correction");
+  const char* expected = R"(one of "off", "twin", "mirror" (or true = "twin", false = "off"))";
+  if (value.is_boolean()) return value.get<bool>() ? FaceRule::twin : FaceRule::off;
+  if (!value.is_string()) lattice.fail("surface_correction", expected);
+  const auto name = value.get<std::string>();
+  for (const FaceRule rule : {FaceRule::off, FaceRule::twin, FaceRule::mirror})
+    if (name == face_rule_name(rule)) return rule;
+  lattice.fail("surface_correction", expected);
+}
+
 }  // namespace
+
+const char* face_rule_name(FaceRule rule) {
+  switch (rule) {
+    case FaceRule::off:
+      return "off";
+    case FaceRule::twin:
+      return "twin";
+    case FaceRule::mirror:
+      return "mirror";
+  }
+  return "off";
+}
 
 Scene parse_scene(const std::string& text, const std::filesystem::path& source_name) {
   const std::string file = source_name.string();
@@ -434,7 +459,7 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
   {
     JsonObject lattice = top.object("lattice");
     scene.radius = lattice.positive("radius");
-    scene.surface_correction = lattice.boolean("surface_correction", false);
+    if (lattice.has("surface_correction")) scene.surface_correction = face_rule(lattice);
     scene.contact = lattice.boolean("contact", false);
     if (lattice.has("contact_penalty")) scene.contact_penalty = lattice.positive("contact_penalty");
     lattice.finish();

@@ -25,6 +25,7 @@ LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply,
   v.ply = ply;
   v.constants = &constants;
   v.weight = bonds.weight.empty() ? nullptr : bonds.weight.data();
+  v.ghosts = bonds.ghosts.empty() ? nullptr : &bonds.ghosts;
   return v;
 }
 
@@ -46,8 +47,50 @@ inline BondGeometry geometry(const LatticeView& v, std::size_t i, std::uint32_t 
   return g;
 }
 
+// Directional derivative of bond end b's half elongation δl = ΔL/2 along p at displacement u.
+inline double directional_half(const LatticeView& v, std::size_t i, std::uint32_t b,
+                               const double* u, const double* p) {
+  const auto j = static_cast<std::size_t>(v.neighbour[b]);
+  const BondGeometry g = geometry(v, i, b, u);
+  return 0.5 * (g.unit[0] * (p[3 * j] - p[3 * i]) + g.unit[1] * (p[3 * j + 1] - p[3 * i + 1]) +
+                g.unit[2] * (p[3 * j + 2] - p[3 * i + 2]));
+}
+
+// The mirror rule's cross sums of bond b = (i, j) at both ends: X = Σ_c x_c h_c over the intact
+// partner ends c of b's slot at i and of its mate's slot at j, h_c = half_of(owner, c) (the half
+// elongation, or its directional derivative for the tangent). Zero without the mirror rule.
+struct CrossSums {
+  double at_i = 0, at_j = 0;
+};
+
+template <class HalfOf>
+inline double cross_sum(const LatticeView& v, std::size_t owner, std::uint32_t slot,
+                        HalfOf&& half_of) {
+  double x = 0;
+  for_each_cross(*v.ghosts, slot, [&](std::uint32_t c, double w) {
+    if (v.state[c] == kIntact) x += w * half_of(owner, c);
+  });
+  return x;
+}
+
+template <class HalfOf>
+inline CrossSums cross_sums(const LatticeView& v, std::size_t i, std::uint32_t b,
+                            HalfOf&& half_of) {
+  if (!v.ghosts) return {};
+  const auto j = static_cast<std::size_t>(v.neighbour[b]);
+  return {cross_sum(v, i, v.ghosts->slot[b], half_of),
+          cross_sum(v, j, v.ghosts->mate_slot[b], half_of)};
+}
+
+inline CrossSums cross_sums_at(const LatticeView& v, std::size_t i, std::uint32_t b,
+                               const double* u) {
+  return cross_sums(v, i, b, [&](std::size_t owner, std::uint32_t c) {
+    return 0.5 * geometry(v, owner, c, u).elongation;
+  });
+}
+
 inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, double elongation,
-                      const double* sums) {
+                      const double* sums, const CrossSums& x) {
   const auto j = static_cast<std::size_t>(v.neighbour[b]);
   const int d = v.direction[b];
   const int s = kDirections[d].shell;
@@ -56,8 +99,9 @@ inline double tension(const LatticeView& v, std::size_t i, std::uint32_t b, doub
   const std::size_t row_j = static_cast<std::size_t>(v.ply[j]) * kNumDirections + d;
   const double* Si = &sums[kShellSumStride * i + 2 * s];
   const double* Sj = &sums[kShellSumStride * j + 2 * s];
-  return weighted_bond_tension(self_weight(v, b), mate_weight(v, b), c.k[row_i], c.k[row_j],
-                               c.T[row_i], c.T[row_j], elongation, Si[0], Si[1], Sj[0], Sj[1]);
+  return ghost_bond_tension(local_weight(v, b), mate_local_weight(v, b), sum_weight(v, b),
+                            mate_sum_weight(v, b), c.k[row_i], c.k[row_j], c.T[row_i], c.T[row_j],
+                            elongation, Si[0], Si[1], Sj[0], Sj[1], x.at_i, x.at_j);
 }
 
 }  // namespace
@@ -101,7 +145,7 @@ void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, doubl
     for (std::uint32_t b = v.row_begin[i]; b < end; ++b) {
       if (v.state[b] != kIntact) continue;
       const int d = v.direction[b];
-      const double half = self_weight(v, b) * half_of(i, b, d);
+      const double half = sum_weight(v, b) * half_of(i, b, d);
       const int s = dt.shell[d];
       acc[2 * s] += half;
       acc[2 * s + 1] += Ti[d] * half;
@@ -116,7 +160,27 @@ void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, doubl
 // the out-of-order core overlaps the square roots and divisions of consecutive ends; a variant that
 // staged the row into local arrays and ran sqrtpd/divpd on pairs of ends (SSE2) executed more
 // instructions and was measured slower (docs/performance.md, "Optimisation log").
-template <bool Nonlocal, bool Weighted>
+// Which free-face rule a kernel instance is compiled for (docs/surface_correction.md).
+enum class Faces { none, twin, mirror };
+
+// The mirror rule's cross sum X = Σ_c x_c δl_c of slot `slot` at particle `owner` at displacement u
+// (the partners' half elongations: one more square root per partner, at free faces only).
+inline double cross_half_sum(const LatticeView& v, const DirectionTable& dt,
+                             const double* __restrict u, std::size_t owner, std::uint32_t slot) {
+  double x = 0;
+  const double uox = u[3 * owner], uoy = u[3 * owner + 1], uoz = u[3 * owner + 2];
+  for_each_cross(*v.ghosts, slot, [&](std::uint32_t c, double w) {
+    if (v.state[c] != kIntact) return;
+    const auto far = static_cast<std::size_t>(v.neighbour[c]);
+    const int dc = v.direction[c];
+    const BondVector r = bond_vector(dt.ox[dc], dt.oy[dc], dt.oz[dc], u[3 * far] - uox,
+                                     u[3 * far + 1] - uoy, u[3 * far + 2] - uoz);
+    x += w * 0.5 * elongation(r, dt.rest[dc]);
+  });
+  return x;
+}
+
+template <bool Nonlocal, Faces Rule>
 inline void particle_force(const LatticeView& v, const DirectionTable& dt,
                            const double* __restrict u, const double* __restrict sums, std::size_t i,
                            double* __restrict f) {
@@ -143,12 +207,30 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
     const double* __restrict kj = k + static_cast<std::size_t>(ply[j]) * kNumDirections;
     // Unweighted instantiation: w = 1 is a compile-time constant and the products fold away.
     double wi = 1.0, wj = 1.0;
-    if constexpr (Weighted) {
+    if constexpr (Rule == Faces::twin) {
       wi = 1.0 + (weight[b] & 1);
       wj = 1.0 + ((weight[b] >> 1) & 1);
     }
     double F;
-    if constexpr (Nonlocal) {
+    if constexpr (Rule == Faces::mirror) {
+      // Bond ends in slot 0 (the interior) have weights 1 and no cross terms.
+      const bonds::FaceGhosts& g = *v.ghosts;
+      const std::uint32_t si = g.slot[b], sj = g.mate_slot[b];
+      const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
+      const int s = dt.shell[d];
+      const double* Sj = &sums[kShellSumStride * j + 2 * s];
+      double X_i = 0, X_j = 0;
+      if (si != 0) X_i = cross_half_sum(v, dt, u, i, si);
+      if (sj != 0) X_j = cross_half_sum(v, dt, u, j, sj);
+      if constexpr (Nonlocal) {
+        F = ghost_bond_tension(g.local_weight[si], g.local_weight[sj], g.sum_weight[si],
+                               g.sum_weight[sj], ki[d], kj[d], Ti[d], Tj[d], dL, Si[2 * s],
+                               Si[2 * s + 1], Sj[0], Sj[1], X_i, X_j);
+      } else {
+        F = local_tension(g.local_weight[si] * ki[d], g.local_weight[sj] * kj[d], dL) +
+            0.5 * (ki[d] * X_i + kj[d] * X_j);
+      }
+    } else if constexpr (Nonlocal) {
       const int s = dt.shell[d];
       const double* Sj = &sums[kShellSumStride * j + 2 * s];
       const double* __restrict Tj = T + static_cast<std::size_t>(ply[j]) * kNumDirections;
@@ -167,7 +249,7 @@ inline void particle_force(const LatticeView& v, const DirectionTable& dt,
   f[3 * i + 2] = fz;
 }
 
-template <bool Nonlocal, bool Weighted>
+template <bool Nonlocal, Faces Rule>
 void force_pass(const LatticeView& v, const double* u, const double* sums, double* f,
                 const BlockEpilogue* epilogue) {
   const DirectionTable dt = direction_table(*v.constants);
@@ -180,7 +262,7 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
     const std::size_t lo = static_cast<std::size_t>(blk) * core::kReductionBlock;
     const std::size_t hi = std::min(n, lo + core::kReductionBlock);
     for (std::size_t i = lo; i < hi; ++i) {
-      particle_force<Nonlocal, Weighted>(v, dt, u, sums, i, f);
+      particle_force<Nonlocal, Rule>(v, dt, u, sums, i, f);
       if (v.contact) add_contact_force(*v.contact, v, u, i, f);  // forces/contact.hpp
     }
     if (epilogue && epilogue->call) epilogue->call(epilogue->context, lo, hi);
@@ -190,7 +272,7 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
 // Pass 1 written out (not through accumulate_shell_sums' callback): with the view's arrays in
 // restrict-qualified locals the compiler keeps them in registers instead of reloading them through
 // the closure after every store to the accumulators.
-template <bool Weighted>
+template <Faces Rule>
 void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* __restrict sums) {
   const DirectionTable dt = direction_table(*v.constants);
   const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
@@ -201,6 +283,8 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
   const std::uint8_t* __restrict state = v.state;
   const std::uint8_t* __restrict ply = v.ply;
   const std::uint8_t* __restrict weight = v.weight;
+  const std::uint32_t* __restrict ghost_slot = v.ghosts ? v.ghosts->slot.data() : nullptr;
+  const double* __restrict ghost_sum_weight = v.ghosts ? v.ghosts->sum_weight.data() : nullptr;
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -215,7 +299,8 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
       const BondVector r = bond_vector(dt.ox[d], dt.oy[d], dt.oz[d], u[3 * j] - uix,
                                        u[3 * j + 1] - uiy, u[3 * j + 2] - uiz);
       double half = 0.5 * elongation(r, dt.rest[d]);
-      if constexpr (Weighted) half *= 1.0 + (weight[b] & 1);
+      if constexpr (Rule == Faces::twin) half *= 1.0 + (weight[b] & 1);
+      if constexpr (Rule == Faces::mirror) half *= ghost_sum_weight[ghost_slot[b]];
       const int sh = dt.shell[d];
       acc[2 * sh] += half;
       acc[2 * sh + 1] += Ti[d] * half;
@@ -224,43 +309,49 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
   }
 }
 
-void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
-                 const BlockEpilogue* epilogue, bool zero_sums) {
-  const bool weighted = v.weight != nullptr;
+template <Faces Rule>
+void both_passes_for(const LatticeView& v, const double* u, double* sums, double* f,
+                     const BlockEpilogue* epilogue, bool zero_sums) {
   if (v.constants->nonlocal) {
-    if (weighted) {
-      shell_sums_pass<true>(v, u, sums);
-      force_pass<true, true>(v, u, sums, f, epilogue);
-    } else {
-      shell_sums_pass<false>(v, u, sums);
-      force_pass<true, false>(v, u, sums, f, epilogue);
-    }
+    shell_sums_pass<Rule>(v, u, sums);
+    force_pass<true, Rule>(v, u, sums, f, epilogue);
   } else {
     // Every T is zero (Cauchy material): W = 0 and S never multiplies anything, so pass 1 is
     // skipped; zero sums keep the energy and stress formulas exact.
     if (zero_sums) std::fill(sums, sums + kShellSumStride * v.num_particles, 0.0);
-    if (weighted)
-      force_pass<false, true>(v, u, sums, f, epilogue);
-    else
-      force_pass<false, false>(v, u, sums, f, epilogue);
+    force_pass<false, Rule>(v, u, sums, f, epilogue);
   }
+}
+
+void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
+                 const BlockEpilogue* epilogue, bool zero_sums) {
+  if (v.weight)
+    both_passes_for<Faces::twin>(v, u, sums, f, epilogue, zero_sums);
+  else if (v.ghosts)
+    both_passes_for<Faces::mirror>(v, u, sums, f, epilogue, zero_sums);
+  else
+    both_passes_for<Faces::none>(v, u, sums, f, epilogue, zero_sums);
 }
 
 }  // namespace
 
 void compute_shell_sums(const LatticeView& v, const double* u, double* sums) {
   if (v.weight)
-    shell_sums_pass<true>(v, u, sums);
+    shell_sums_pass<Faces::twin>(v, u, sums);
+  else if (v.ghosts)
+    shell_sums_pass<Faces::mirror>(v, u, sums);
   else
-    shell_sums_pass<false>(v, u, sums);
+    shell_sums_pass<Faces::none>(v, u, sums);
 }
 
 void compute_internal_forces(const LatticeView& v, const double* u, const double* sums, double* f) {
   // The general kernel: it reads the shell sums it is given, whatever the constants say.
   if (v.weight)
-    force_pass<true, true>(v, u, sums, f, nullptr);
+    force_pass<true, Faces::twin>(v, u, sums, f, nullptr);
+  else if (v.ghosts)
+    force_pass<true, Faces::mirror>(v, u, sums, f, nullptr);
   else
-    force_pass<true, false>(v, u, sums, f, nullptr);
+    force_pass<true, Faces::none>(v, u, sums, f, nullptr);
 }
 
 void internal_forces(const LatticeView& v, const double* u, double* sums, double* f) {
@@ -281,7 +372,13 @@ inline double energy_of(const LatticeView& v, std::size_t i, const double* u, co
     if (v.state[b] != kIntact) continue;
     const int d = v.direction[b];
     const double half = 0.5 * geometry(v, i, b, u).elongation;
-    local[kDirections[d].shell] += self_weight(v, b) * c.k[ply_row + d] * half * half;
+    // Mirror rule: ½ k x δl_b δl_c for each ordered pair of ends sharing ghosts (cross_sums).
+    const double cross = v.ghosts ? cross_sum(v, i, v.ghosts->slot[b],
+                                              [&](std::size_t owner, std::uint32_t m) {
+                                                return 0.5 * geometry(v, owner, m, u).elongation;
+                                              })
+                                  : 0.0;
+    local[kDirections[d].shell] += c.k[ply_row + d] * half * (local_weight(v, b) * half + cross);
   }
   const double* S = &sums[kShellSumStride * i];
   const double contact = v.contact ? contact_energy(*v.contact, v, u, i) : 0.0;
@@ -313,7 +410,7 @@ void virial_stress(const LatticeView& v, const double* u, const double* sums, do
     for (std::uint32_t b = v.row_begin[i]; b < v.row_begin[i + 1]; ++b) {
       if (v.state[b] != kIntact) continue;
       const BondGeometry g = geometry(v, i, b, u);
-      const double F = tension(v, i, b, g.elongation, sums);
+      const double F = tension(v, i, b, g.elongation, sums, cross_sums_at(v, i, b, u));
       const double L = g.elongation + v.constants->rest_length[kDirections[v.direction[b]].shell];
       const double FL = F * L;
       const double* e = g.unit;
@@ -335,10 +432,7 @@ void apply_tangent(const LatticeView& v, const double* u, const double* sums, co
   const auto& c = *v.constants;
   // Pass 1': directional derivatives of S and W.
   accumulate_shell_sums(v, direction_table(c), dsums, [&](std::size_t i, std::uint32_t b, int) {
-    const auto j = static_cast<std::size_t>(v.neighbour[b]);
-    const BondGeometry g = geometry(v, i, b, u);
-    return 0.5 * (g.unit[0] * (p[3 * j] - p[3 * i]) + g.unit[1] * (p[3 * j + 1] - p[3 * i + 1]) +
-                  g.unit[2] * (p[3 * j + 2] - p[3 * i + 2]));
+    return directional_half(v, i, b, u, p);
   });
   // Pass 2': dF along e plus the rotation of e (geometric stiffness).
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
@@ -350,11 +444,15 @@ void apply_tangent(const LatticeView& v, const double* u, const double* sums, co
       const auto j = static_cast<std::size_t>(v.neighbour[b]);
       const int d = v.direction[b];
       const BondGeometry g = geometry(v, i, b, u);
-      const double F = tension(v, i, b, g.elongation, sums);
+      const double F = tension(v, i, b, g.elongation, sums, cross_sums_at(v, i, b, u));
       const double dr[3] = {p[3 * j] - p[3 * i], p[3 * j + 1] - p[3 * i + 1],
                             p[3 * j + 2] - p[3 * i + 2]};
       const double dL = g.unit[0] * dr[0] + g.unit[1] * dr[1] + g.unit[2] * dr[2];
-      const double dF = tension(v, i, b, dL, dsums);
+      // The derivative of the partners' half elongations along p (mirror rule).
+      const CrossSums dX = cross_sums(v, i, b, [&](std::size_t owner, std::uint32_t m) {
+        return directional_half(v, owner, m, u, p);
+      });
+      const double dF = tension(v, i, b, dL, dsums, dX);
       const double length = g.elongation + c.rest_length[kDirections[d].shell];
       const double geo = (tension_only && F < 0) ? 0.0 : F / length;
       fx += dF * g.unit[0] + geo * (dr[0] - g.unit[0] * dL);
@@ -372,7 +470,7 @@ double bond_end_tension(const LatticeView& v, std::size_t i, std::uint32_t b, co
                         const double* sums, double* elongation) {
   const BondGeometry g = geometry(v, i, b, u);
   if (elongation) *elongation = g.elongation;
-  return tension(v, i, b, g.elongation, sums);
+  return tension(v, i, b, g.elongation, sums, cross_sums_at(v, i, b, u));
 }
 
 }  // namespace lpm::forces

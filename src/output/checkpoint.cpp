@@ -206,6 +206,13 @@ std::uint64_t model_fingerprint(const ModelParts& m) {
   f.add(m.bonds.neighbour);
   f.add(m.bonds.direction);
   if (!m.bonds.weight.empty()) f.add(m.bonds.weight);  // surface correction (absent = none)
+  if (!m.bonds.ghosts.empty()) {                       // mirror rule
+    f.add(m.bonds.ghosts.slot);
+    f.add(m.bonds.ghosts.local_weight);
+    f.add(m.bonds.ghosts.sum_weight);
+    f.add(m.bonds.ghosts.cross_end);
+    f.add(m.bonds.ghosts.cross_weight);
+  }
   f.add(m.constants.k);
   f.add(m.constants.T);
   f.add_bytes(m.constants.rest_length, sizeof m.constants.rest_length);

@@ -65,17 +65,30 @@ void Equilibrium::update_masses() {
       const int s = kDirections[d].shell;
       const auto j = static_cast<std::size_t>(v.neighbour[b]);
       const std::size_t pj = static_cast<std::size_t>(v.ply[j]) * kNumDirections;
-      // Surface-correction weights scale each end's constants and its shell-sum terms, so a
+      // Free-face weights scale each end's local constant and its shell-sum terms, so a
       // coupling through a shared end scales with both bond ends' weights there.
-      const double wi = forces::self_weight(v, b), wj = forces::mate_weight(v, b);
-      double coupling = std::abs(forces::bond_constant(wi, wj, c.k[pi + d], c.k[pj + d]) +
+      const double wi = forces::sum_weight(v, b), wj = forces::mate_sum_weight(v, b);
+      double coupling = std::abs(forces::bond_constant(forces::local_weight(v, b),
+                                                       forces::mate_local_weight(v, b), c.k[pi + d],
+                                                       c.k[pj + d]) +
                                  forces::bond_constant(wi, wj, c.T[pi + d], c.T[pj + d])) *
                         2.0 * unit_abs_sum[d];
+      // Mirror rule: ¼ k x with the bond ends sharing ghosts at either end (forces.hpp).
+      if (v.ghosts) {
+        const auto add_cross = [&](std::uint32_t slot, double k_end) {
+          forces::for_each_cross(*v.ghosts, slot, [&](std::uint32_t m, double x) {
+            if (v.state[m] == kIntact)
+              coupling += std::abs(0.25 * k_end * x) * 2.0 * unit_abs_sum[v.direction[m]];
+          });
+        };
+        add_cross(v.ghosts->slot[b], c.k[pi + d]);
+        add_cross(v.ghosts->mate_slot[b], c.k[pj + d]);
+      }
       if (c.nonlocal) {
         for (std::uint32_t m = v.row_begin[i]; m < v.row_begin[i + 1]; ++m) {
           const int dm = v.direction[m];
           if (m == b || v.state[m] != kIntact || kDirections[dm].shell != s) continue;
-          coupling += std::abs(forces::shell_coupling(wi, forces::self_weight(v, m), c.T[pi + d],
+          coupling += std::abs(forces::shell_coupling(wi, forces::sum_weight(v, m), c.T[pi + d],
                                                       c.T[pi + dm])) *
                       2.0 * unit_abs_sum[dm];
         }
@@ -84,7 +97,7 @@ void Equilibrium::update_masses() {
           if (static_cast<std::size_t>(v.neighbour[m]) == i || v.state[m] != kIntact ||
               kDirections[dm].shell != s)
             continue;
-          coupling += std::abs(forces::shell_coupling(wj, forces::self_weight(v, m), c.T[pj + d],
+          coupling += std::abs(forces::shell_coupling(wj, forces::sum_weight(v, m), c.T[pj + d],
                                                       c.T[pj + dm])) *
                       2.0 * unit_abs_sum[dm];
         }

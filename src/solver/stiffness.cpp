@@ -50,7 +50,13 @@ BlockSparseMatrix stiffness_pattern(const forces::LatticeView& v, Stencil stenci
     for (std::uint32_t b = v.row_begin[i]; b < v.row_begin[i + 1]; ++b) {
       const auto j = v.neighbour[b];
       cols.push_back(j);
-      if (stencil == Stencil::local || !v.constants->nonlocal) continue;
+      if (stencil == Stencil::local) continue;
+      // Mirror rule: the far ends of the bonds of j that share ghosts with b's mate end (a
+      // Cauchy material has no nonlocal couplings to bring them in).
+      if (v.ghosts)
+        forces::for_each_cross(*v.ghosts, v.ghosts->mate_slot[b],
+                               [&](std::uint32_t m, double) { cols.push_back(v.neighbour[m]); });
+      if (!v.constants->nonlocal) continue;
       // Nonlocal couplings: the far ends of j's bonds of the same shell (j's shell energy).
       const int s = kDirections[v.direction[b]].shell;
       const auto jj = static_cast<std::size_t>(j);
@@ -124,10 +130,11 @@ void assemble_stiffness(const forces::LatticeView& v, const double* u, const dou
       double* Kij = block(j);
       double eb[3];
       unit_vector(v, i, b, u, eb);
-      const double wb = forces::self_weight(v, b), wbj = forces::mate_weight(v, b);
+      const double wb = forces::sum_weight(v, b), wbj = forces::mate_sum_weight(v, b);
       // Local springs of both ends' energies: ¼(w_b kⁱ + w_b' kʲ) along e_b.
       const double k_local =
-          forces::bond_constant(wb, wbj, c.k_at(v.ply[i], d), c.k_at(v.ply[jj], d));
+          forces::bond_constant(forces::local_weight(v, b), forces::mate_local_weight(v, b),
+                                c.k_at(v.ply[i], d), c.k_at(v.ply[jj], d));
       add_outer(Kii, k_local, eb, eb);
       add_outer(Kij, -k_local, eb, eb);
       if (u) {
@@ -144,6 +151,22 @@ void assemble_stiffness(const forces::LatticeView& v, const double* u, const dou
             Kij[3 * r + q] -= g;
           }
       }
+      if (v.ghosts && K.stencil == Stencil::tangent) {
+        // Mirror rule: ¼ k x between b and each bond end m sharing ghosts with it at either end
+        // (forces.hpp), on the same blocks as the nonlocal couplings below.
+        auto cross_couplings = [&](std::size_t owner, std::uint32_t slot, double* near) {
+          const double k_end = c.k_at(v.ply[owner], d);
+          forces::for_each_cross(*v.ghosts, slot, [&](std::uint32_t m, double x) {
+            if (v.state[m] != kIntact) return;
+            double em[3];
+            unit_vector(v, owner, m, u, em);
+            add_outer(near, 0.25 * k_end * x, eb, em);
+            add_outer(block(v.neighbour[m]), -0.25 * k_end * x, eb, em);
+          });
+        };
+        cross_couplings(i, v.ghosts->slot[b], Kii);
+        cross_couplings(jj, v.ghosts->mate_slot[b], Kij);
+      }
       if (!nonlocal) continue;
       // Nonlocal couplings of bond b through the shell energy of one of its ends (`owner`, i or
       // j, where b's end has weight w_end): ⅛ w_end w_m (T_b + T_m) e_b e_mᵀ for every bond m of
@@ -156,7 +179,7 @@ void assemble_stiffness(const forces::LatticeView& v, const double* u, const dou
           if (v.state[m] != kIntact || kDirections[dm].shell != s) continue;
           double em[3];
           unit_vector(v, owner, m, u, em);
-          const double coef = forces::shell_coupling(w_end, forces::self_weight(v, m), T[d], T[dm]);
+          const double coef = forces::shell_coupling(w_end, forces::sum_weight(v, m), T[d], T[dm]);
           add_outer(near, coef, eb, em);
           add_outer(block(v.neighbour[m]), -coef, eb, em);
         }

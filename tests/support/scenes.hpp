@@ -3,6 +3,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "lpm/app/model.hpp"
 #include "lpm/config/scene.hpp"
@@ -33,15 +34,20 @@ inline app::Model model_from(const std::string& json) {
 inline const char* kMonitor =
     R"([{"name": "all", "region": {"box": [[-1e9,-1e9,-1e9],[1e9,1e9,1e9]]}}])";
 
-/// The same scene with lattice.surface_correction set (the scene must say {"radius": 0.5}).
-inline std::string with_surface_correction(std::string scene, bool on = true) {
+/// The same scene with lattice.surface_correction set to `value` (JSON text: true, false,
+/// "\"mirror\"", ...; the scene must say {"radius": 0.5}).
+inline std::string with_face_rule(std::string scene, const std::string& value) {
   const std::string key = R"("lattice": {"radius": 0.5})";
   const auto at = scene.find(key);
-  if (at == std::string::npos) throw std::logic_error("with_surface_correction: no lattice key");
+  if (at == std::string::npos) throw std::logic_error("with_face_rule: no lattice key");
   scene.replace(at, key.size(),
-                std::string(R"("lattice": {"radius": 0.5, "surface_correction": )") +
-                    (on ? "true" : "false") + "}");
+                std::string(R"("lattice": {"radius": 0.5, "surface_correction": )") + value + "}");
   return scene;
+}
+
+/// The same scene with lattice.surface_correction = true ("twin") or false ("off").
+inline std::string with_surface_correction(std::string scene, bool on = true) {
+  return with_face_rule(std::move(scene), on ? "true" : "false");
 }
 
 /// A 9 × 8 × 4 [0/90] IM7 block (2 layers per ply) with a central hole of radius 2.1, monitor

@@ -10,15 +10,21 @@
 
 namespace lpm::config {
 
+enum class FaceRule { off, twin, mirror };
+
+/// The config spelling of a rule ("off", "twin", "mirror").
+const char* face_rule_name(FaceRule rule);
+
 struct Scene {
   std::filesystem::path source;  // the config file
   std::string title;
   Units units = Units::SI;
   double radius = 0;
-  // Surface correction (docs/surface_correction.md): a bond end whose particle lacks the collinear
-  // opposite neighbour (free surface, hole) counts twice, so surface particles see the bulk energy
-  // density.
-  bool surface_correction = false;
+  // Free-face rule (lattice.surface_correction, docs/surface_correction.md): how a particle on a
+  // free face (or a hole) makes up for its missing bonds. `off`: it does not (docs/theory.md
+  // exactly); `twin`: a missing bond is replaced by its collinear opposite bond; `mirror`: by the
+  // mean of that and of its mirror image across the face (right in stretching and in bending).
+  FaceRule surface_correction = FaceRule::off;
   // Crack-face contact (forces/contact.hpp): a compression-only, frictionless normal spring between
   // axial neighbours with no intact bond (cut-out or broken), stiffness contact_penalty·2R·E_axis.
   bool contact = false;

@@ -55,6 +55,8 @@ inline double bond_elongation(const double* xi, double eta_x, double eta_y, doub
 // collinear twin: docs/surface_correction.md) that scales them and its shell-sum terms. With the
 // per-shell sums Sⁱ = Σ_m w_m δl_m and Wⁱ = Σ_m w_m T_m δl_m of each end (forces.hpp, pass 1):
 //   F = ¼(wⁱkⁱ + wʲkʲ) ΔL + ¼(wⁱTⁱSⁱ + wⁱWⁱ + wʲTʲSʲ + wʲWʲ).
+// The mirror rule splits w into a local and a shell-sum weight and adds cross terms
+// (ghost_bond_tension).
 
 /// Bond ij's share of a constant c held by both ends: ¼(wⁱcⁱ + wʲcʲ). Of the k: the local
 /// springs' ∂F/∂ΔL.
@@ -86,6 +88,18 @@ inline double weighted_bond_tension(double w_i, double w_j, double k_i, double k
                                     double S_j, double W_j) {
   return bond_tension(w_i * k_i, w_j * k_j, w_i * T_i, w_j * T_j, elongation, S_i, w_i * W_i, S_j,
                       w_j * W_j);
+}
+
+/// The mirror free-face rule (docs/surface_correction.md): separate weights of each end on its
+/// local spring (wk) and on its shell-sum terms (ws), and each end's cross sum X = Σ_c x_c δl_c
+/// over the bond ends of its particle it shares ghosts with, which adds ½(kⁱXⁱ + kʲXʲ). wk = ws = w
+/// and X = 0 is weighted_bond_tension.
+inline double ghost_bond_tension(double wk_i, double wk_j, double ws_i, double ws_j, double k_i,
+                                 double k_j, double T_i, double T_j, double elongation, double S_i,
+                                 double W_i, double S_j, double W_j, double X_i, double X_j) {
+  return bond_tension(wk_i * k_i, wk_j * k_j, ws_i * T_i, ws_j * T_j, elongation, S_i, ws_i * W_i,
+                      S_j, ws_j * W_j) +
+         0.5 * (k_i * X_i + k_j * X_j);
 }
 
 /// Energy of one particle's shell: ½ Σ k δl² + ½ W S with δl = ΔL/2 (Σ k δl² accumulated by the

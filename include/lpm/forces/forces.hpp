@@ -20,17 +20,40 @@ struct LatticeView {
   const std::uint8_t* state = nullptr;
   const std::uint8_t* ply = nullptr;
   const bonds::BondConstants* constants = nullptr;
-  const std::uint8_t* weight = nullptr;  // surface-correction bits per bond end, or null (all 1)
-  const ContactSet* contact = nullptr;   // crack-face contact (lattice.contact), or null (off)
+  const std::uint8_t* weight = nullptr;       // "twin" rule bits per bond end, or null (all 1)
+  const bonds::FaceGhosts* ghosts = nullptr;  // "mirror" rule, or null
+  const ContactSet* contact = nullptr;        // crack-face contact (lattice.contact), or null (off)
 };
 
-/// Weight of bond end b at its own particle and at its mate (1, or 2 under the surface
-/// correction): every constant of an end and its contribution to the shell sums scale with it.
-inline double self_weight(const LatticeView& v, std::uint32_t b) {
-  return v.weight ? 1.0 + (v.weight[b] & 1) : 1.0;
+/// Free-face weights of bond end b at its own particle and at its mate
+/// (docs/surface_correction.md): `local` scales the end's local spring k, `sum` its shell-sum terms
+/// (S, W and the T it brings to them). Both are 1 without a rule, 1 or 2 under "twin", 1 + Σa² and
+/// 1 + Σa under "mirror".
+inline double local_weight(const LatticeView& v, std::uint32_t b) {
+  if (v.weight) return 1.0 + (v.weight[b] & 1);
+  return v.ghosts ? v.ghosts->local_weight[v.ghosts->slot[b]] : 1.0;
 }
-inline double mate_weight(const LatticeView& v, std::uint32_t b) {
-  return v.weight ? 1.0 + ((v.weight[b] >> 1) & 1) : 1.0;
+inline double mate_local_weight(const LatticeView& v, std::uint32_t b) {
+  if (v.weight) return 1.0 + ((v.weight[b] >> 1) & 1);
+  return v.ghosts ? v.ghosts->local_weight[v.ghosts->mate_slot[b]] : 1.0;
+}
+inline double sum_weight(const LatticeView& v, std::uint32_t b) {
+  if (v.weight) return 1.0 + (v.weight[b] & 1);
+  return v.ghosts ? v.ghosts->sum_weight[v.ghosts->slot[b]] : 1.0;
+}
+inline double mate_sum_weight(const LatticeView& v, std::uint32_t b) {
+  if (v.weight) return 1.0 + ((v.weight[b] >> 1) & 1);
+  return v.ghosts ? v.ghosts->sum_weight[v.ghosts->mate_slot[b]] : 1.0;
+}
+
+/// The mirror rule's cross couplings of a bond end whose slot is `slot` (at its own particle):
+/// `call(c, x)` for every other bond end c of that particle with which it shares ghosts, x = Σ a_b
+/// a_c. The energy of the particle holds ½ k x δl_b δl_c for each ordered pair (b, c), so ∂²E/∂ΔL_b
+/// ∂ΔL_c = ¼ k x there: couplings of the same shell and particle, within the nonlocal stencil.
+template <class Call>
+inline void for_each_cross(const bonds::FaceGhosts& g, std::uint32_t slot, Call&& call) {
+  for (std::uint32_t k = g.cross_begin[slot]; k < g.cross_begin[slot + 1]; ++k)
+    call(g.cross_end[k], g.cross_weight[k]);
 }
 
 LatticeView make_view(const bonds::BondTable& bonds, const std::uint8_t* ply,
