@@ -83,7 +83,11 @@ case('missing_lattice', f, '{case}: lattice: expected an object, got nothing (th
 def f(c): c['specimen']['length'] = '4.0'
 case('wrong_type_string_for_number', f, '{case}: specimen.length: expected a number, got the string "4.0"')
 def f(c): c['lattice']['surface_correction'] = 'yes'
-case('lattice_surface_correction_not_boolean', f, '{case}: lattice.surface_correction: expected')
+case('lattice_surface_correction_not_boolean', f, '{case}: lattice.surface_correction: expected one of "off", "twin", "mirror" (or true = "twin", false = "off"), got the string "yes"')
+def f(c): c['lattice']['surface_correction'] = 'Mirror'
+case('lattice_surface_correction_unknown_rule', f, '{case}: lattice.surface_correction: expected one of "off", "twin", "mirror" (or true = "twin", false = "off"), got the string "Mirror"')
+def f(c): c['lattice']['surface_correction'] = 1
+case('lattice_surface_correction_number', f, '{case}: lattice.surface_correction: expected one of "off", "twin", "mirror" (or true = "twin", false = "off"), got 1')
 def f(c): c['lattice'] = 0.125
 case('wrong_type_number_for_object', f, '{case}: lattice: expected an object, got 0.125')
 def f(c): c['laminate']['plies'][0]['angle'] = None

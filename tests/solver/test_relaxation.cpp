@@ -115,37 +115,43 @@ TEST_CASE(
     "fictitious masses bound the stiffness: an undamped step never grows the energy of the "
     "stiffest mode") {
   // Gerschgorin masses must make max eig(M^-1 K) <= 4. Estimate the largest eigenvalue of M^-1 K by
-  // power iteration with finite-difference K·v on a free cross-ply block.
-  auto m = test::model_from(test::block_scene(
-      6, 5,
-      R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
-      test::kMonitor));
-  const auto relax = solver::make_solver(SolverMethod::adr, m.view(), m.boundary);
-  const std::size_t n = m.particles.size();
-  const auto& inverse_mass = relax->inverse_masses();
-  std::vector<double> v = test::random_field(3 * n, 1.0, 11), sums(4 * n), f0(3 * n), f1(3 * n),
-                      u(3 * n, 0.0);
-  forces::internal_forces(m.view(), u.data(), sums.data(), f0.data());
-  double lambda = 0;
-  const double h = 1e-7;
-  for (int it = 0; it < 300; ++it) {
-    double norm = 0;
-    for (double x : v) norm += x * x;
-    norm = std::sqrt(norm);
-    for (auto& x : v) x /= norm;
-    for (std::size_t k = 0; k < 3 * n; ++k) u[k] = h * v[k];
-    forces::internal_forces(m.view(), u.data(), sums.data(), f1.data());
-    double rayleigh = 0;
-    for (std::size_t k = 0; k < 3 * n; ++k) {
-      const double Kv = -(f1[k] - f0[k]) / h;
-      v[k] = Kv * inverse_mass[k];
-      rayleigh += (u[k] / h) * v[k];
+  // power iteration with finite-difference K·v on a free cross-ply block, under each free-face
+  // rule (the mirror rule's cross couplings raise the face rows' bounds).
+  for (const char* rule : {"\"off\"", "\"twin\"", "\"mirror\""}) {
+    CAPTURE(rule);
+    auto m = test::model_from(test::with_face_rule(
+        test::block_scene(
+            6, 5,
+            R"([{"material": "IM7", "angle": 0, "thickness": 2}, {"material": "IM7", "angle": 90, "thickness": 2}])",
+            test::kMonitor),
+        rule));
+    const auto relax = solver::make_solver(SolverMethod::adr, m.view(), m.boundary);
+    const std::size_t n = m.particles.size();
+    const auto& inverse_mass = relax->inverse_masses();
+    std::vector<double> v = test::random_field(3 * n, 1.0, 11), sums(4 * n), f0(3 * n), f1(3 * n),
+                        u(3 * n, 0.0);
+    forces::internal_forces(m.view(), u.data(), sums.data(), f0.data());
+    double lambda = 0;
+    const double h = 1e-7;
+    for (int it = 0; it < 300; ++it) {
+      double norm = 0;
+      for (double x : v) norm += x * x;
+      norm = std::sqrt(norm);
+      for (auto& x : v) x /= norm;
+      for (std::size_t k = 0; k < 3 * n; ++k) u[k] = h * v[k];
+      forces::internal_forces(m.view(), u.data(), sums.data(), f1.data());
+      double rayleigh = 0;
+      for (std::size_t k = 0; k < 3 * n; ++k) {
+        const double Kv = -(f1[k] - f0[k]) / h;
+        v[k] = Kv * inverse_mass[k];
+        rayleigh += (u[k] / h) * v[k];
+      }
+      lambda = rayleigh;
     }
-    lambda = rayleigh;
+    MESSAGE("largest eigenvalue of M^-1 K (" << std::string(rule) << "): " << lambda);
+    CHECK(lambda > 1.0);  // the bound is not absurdly loose
+    CHECK(lambda <= 4.0);
   }
-  MESSAGE("largest eigenvalue of M^-1 K: " << lambda);
-  CHECK(lambda > 1.0);  // the bound is not absurdly loose
-  CHECK(lambda <= 4.0);
 }
 
 TEST_CASE(
@@ -228,15 +234,13 @@ TEST_CASE(
   const std::string boundary =
       R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
     {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.02}, "fix": ["y", "z"]}])";
-  // With and without the surface correction (its weighted kernels are separate code paths).
-  for (const bool corrected : {false, true}) {
-    CAPTURE(corrected);
-    std::string scene = test::block_scene(24, 24, plies, boundary);
-    if (corrected)
-      scene.replace(scene.find(R"("radius": 0.5})"), 14,
-                    R"("radius": 0.5, "surface_correction": true})");
-    auto m = test::model_from(scene);
-    REQUIRE(m.bonds.weight.empty() != corrected);
+  // Under each free-face rule (their kernels are separate code paths).
+  for (const char* rule : {"\"off\"", "\"twin\"", "\"mirror\""}) {
+    CAPTURE(rule);
+    auto m =
+        test::model_from(test::with_face_rule(test::block_scene(24, 24, plies, boundary), rule));
+    REQUIRE(m.bonds.weight.empty() != (std::string(rule) == "\"twin\""));
+    REQUIRE(m.bonds.ghosts.empty() != (std::string(rule) == "\"mirror\""));
     REQUIRE(static_cast<std::ptrdiff_t>(m.particles.size()) > core::kParallelMinParticles);
     const std::size_t n = m.particles.size();
     const auto field = test::random_field(3 * n, 0.01, 9);

@@ -1,6 +1,6 @@
 // The assembled stiffness (solver/stiffness.hpp) against the matrix-free tangent product and
 // against finite differences of the forces: K·v must equal the tangent applied to v, on a cross-ply
-// block with a hole, broken bonds, the surface correction and constrained DOFs.
+// block with a hole, broken bonds, the free-face rules (twin, mirror) and constrained DOFs.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -14,9 +14,15 @@ using namespace lpm;
 
 namespace {
 
-app::Model holed_cross_ply(bool surface_correction) {
-  auto m = test::model_from(
-      test::with_surface_correction(test::holed_cross_ply_scene(), surface_correction));
+// `rule`: the JSON value of lattice.surface_correction; `cauchy`: an isotropic ν = ¼ material
+// (every T = 0, no nonlocal couplings: the mirror rule's cross couplings alone reach two hops).
+app::Model holed_cross_ply(const std::string& rule, bool cauchy = false) {
+  std::string scene = test::with_face_rule(test::holed_cross_ply_scene(), rule);
+  if (cauchy) {
+    const std::string im7 = test::kIM7;
+    scene.replace(scene.find(im7), im7.size(), R"("IM7": {"E": 10000, "nu": 0.25})");
+  }
+  auto m = test::model_from(scene);
   for (std::uint32_t b = 5; b < m.bonds.num_bond_ends(); b += 29) {
     m.bonds.state[b] = bonds::kBroken;
     m.bonds.state[m.bonds.mate(b)] = bonds::kBroken;
@@ -33,10 +39,15 @@ double max_abs(const std::vector<double>& v) {
 }  // namespace
 
 TEST_CASE("assembled stiffness: K v equals the matrix-free tangent (hole, broken bonds)") {
-  for (bool corrected : {false, true}) {
-    CAPTURE(corrected);
-    const auto m = holed_cross_ply(corrected);
-    REQUIRE(corrected == !m.bonds.weight.empty());
+  const std::pair<const char*, bool> cases[] = {
+      {"false", false}, {"true", false}, {"\"mirror\"", false}, {"\"mirror\"", true}};
+  for (const auto& [rule, cauchy] : cases) {
+    CAPTURE(rule);
+    CAPTURE(cauchy);
+    const auto m = holed_cross_ply(rule, cauchy);
+    REQUIRE((std::string(rule) == "true") == !m.bonds.weight.empty());
+    REQUIRE((std::string(rule) == "\"mirror\"") == !m.bonds.ghosts.empty());
+    REQUIRE(m.constants.nonlocal == !cauchy);
     const std::size_t n = m.particles.size();
     const auto view = m.view();
     const auto u = test::random_field(3 * n, 0.02, 21);
@@ -97,32 +108,35 @@ TEST_CASE("assembled stiffness: K v equals the matrix-free tangent (hole, broken
 }
 
 TEST_CASE("assembled stiffness: the tangent is the derivative of the forces (finite differences)") {
-  const auto m = holed_cross_ply(true);
-  const std::size_t n = m.particles.size();
-  const auto view = m.view();
-  const auto u = test::random_field(3 * n, 0.02, 31);
-  std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
-  forces::internal_forces(view, u.data(), sums.data(), f.data());
-  auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
-  solver::assemble_stiffness(view, u.data(), sums.data(), nullptr, K);
-  const auto p = test::random_field(3 * n, 1.0, 32);
-  std::vector<double> Ap(3 * n), fp(3 * n), fm(3 * n), sp(sums.size()), sm(sums.size());
-  K.multiply(p.data(), Ap.data());
-  const double h = 1e-6;
-  auto up = u, um = u;
-  for (std::size_t k = 0; k < 3 * n; ++k) up[k] += h * p[k], um[k] -= h * p[k];
-  forces::internal_forces(view, up.data(), sp.data(), fp.data());
-  forces::internal_forces(view, um.data(), sm.data(), fm.data());
-  double worst = 0;
-  for (std::size_t k = 0; k < 3 * n; ++k)
-    worst = std::max(worst, std::abs(-(fp[k] - fm[k]) / (2 * h) - Ap[k]));
-  INFO("max |K p - FD| = " << worst << ", max |K p| = " << max_abs(Ap));
-  CHECK(worst < 1e-6 * max_abs(Ap));
+  for (const char* rule : {"true", "\"mirror\""}) {
+    CAPTURE(rule);
+    const auto m = holed_cross_ply(rule);
+    const std::size_t n = m.particles.size();
+    const auto view = m.view();
+    const auto u = test::random_field(3 * n, 0.02, 31);
+    std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
+    forces::internal_forces(view, u.data(), sums.data(), f.data());
+    auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
+    solver::assemble_stiffness(view, u.data(), sums.data(), nullptr, K);
+    const auto p = test::random_field(3 * n, 1.0, 32);
+    std::vector<double> Ap(3 * n), fp(3 * n), fm(3 * n), sp(sums.size()), sm(sums.size());
+    K.multiply(p.data(), Ap.data());
+    const double h = 1e-6;
+    auto up = u, um = u;
+    for (std::size_t k = 0; k < 3 * n; ++k) up[k] += h * p[k], um[k] -= h * p[k];
+    forces::internal_forces(view, up.data(), sp.data(), fp.data());
+    forces::internal_forces(view, um.data(), sm.data(), fm.data());
+    double worst = 0;
+    for (std::size_t k = 0; k < 3 * n; ++k)
+      worst = std::max(worst, std::abs(-(fp[k] - fm[k]) / (2 * h) - Ap[k]));
+    INFO("max |K p - FD| = " << worst << ", max |K p| = " << max_abs(Ap));
+    CHECK(worst < 1e-6 * max_abs(Ap));
+  }
 }
 
 TEST_CASE(
     "assembled stiffness: the local stencil is one hop, positive definite once held, and factors") {
-  const auto m = holed_cross_ply(false);
+  const auto m = holed_cross_ply("false");
   const std::size_t n = m.particles.size();
   const auto view = m.view();
   auto full = solver::stiffness_pattern(view, solver::Stencil::tangent);
