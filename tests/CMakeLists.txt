@@ -40,5 +40,10 @@ add_test(NAME docs/self-contained
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # tools/count_cracks.py on synthetic damage fields, and the Hashin-field references of the
 # transverse-cracking validation (tools/validation/crack_progression.py); numpy only, ~10 s.
+# The engine's free-face rules (lattice.surface_correction off / twin / mirror) against the
+# independent linear model of tools/validation/face_rules.py on a small strip; numpy + scipy, ~10 s.
+add_test(NAME tools/face-rules-check
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/validation/face_rules.py --check
+                 --binary $<TARGET_FILE:lpm-dr>)
 add_test(NAME tools/count-cracks
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/test_count_cracks.py)

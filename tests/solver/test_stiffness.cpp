@@ -7,6 +7,7 @@
 
 #include "../support/scenes.hpp"
 #include "lpm/forces/forces.hpp"
+#include "lpm/solver/solver.hpp"
 #include "lpm/solver/sparse_factor.hpp"
 #include "lpm/solver/stiffness.hpp"
 
@@ -163,4 +164,35 @@ TEST_CASE(
   double worst = 0;
   for (std::size_t k = 0; k < 3 * n; ++k) worst = std::max(worst, std::abs(Kx[k] - b[k]));
   CHECK(worst < 1e-8 * max_abs(b));
+}
+
+TEST_CASE(
+    "ADR masses: each particle's Gerschgorin mass bounds the absolute row sums of the assembled "
+    "stiffness, under each free-face rule") {
+  // The explicit step is stable when 4 m_i ≥ Σ_j |K_ij| over every row of particle i
+  // (docs/solvers.md); the masses (solver/equilibrium.cpp) add a 10 % margin. The mirror rule's
+  // cross couplings are entries of K like the nonlocal ones: a bound without them falls short at
+  // the faces.
+  for (const char* rule : {"false", "true", "\"mirror\""}) {
+    CAPTURE(rule);
+    const auto m = holed_cross_ply(rule);
+    const std::size_t n = m.particles.size();
+    const auto view = m.view();
+    auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
+    solver::assemble_stiffness(view, nullptr, nullptr, nullptr, K);
+    const auto relax = solver::make_solver(config::SolverMethod::adr, view, m.boundary);
+    const auto& inverse_mass = relax->inverse_masses();
+    double worst = 0;  // largest row sum / (4 m / 1.1)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int r = 0; r < 3; ++r) {
+        double row = 0;
+        for (std::uint32_t blk = K.row_begin[i]; blk < K.row_begin[i + 1]; ++blk)
+          for (int c = 0; c < 3; ++c) row += std::abs(K.value[9 * blk + 3 * r + c]);
+        const double bound = 4.0 / (1.1 * inverse_mass[3 * i + r]);
+        worst = std::max(worst, row / bound);
+      }
+    }
+    MESSAGE("largest |K| row sum / Gerschgorin bound (" << std::string(rule) << "): " << worst);
+    CHECK(worst <= 1.0 + 1e-12);
+  }
 }

@@ -24,11 +24,12 @@ As in lpm-dr, a bond end of a particle whose displacement is prescribed along an
 component on gets no ghost.  Periodicity along x with an imposed strain eps_x (one layer of sites) gives
 the x-invariant strip of the free-edge problem directly, without the end layers of a finite strip.
 
-Checked against lpm-dr (``--check``): particle displacements of the same finite strip agree to solver
-tolerance for ``plain`` and ``twin`` (lpm-dr without and with lattice.surface_correction).  Nothing here
-is used by the engine; it is a measurement tool for choosing a default free-face rule.
+Checked against lpm-dr (``--check``, a ctest: tools/face-rules-check): particle displacements of the
+same finite strip agree to solver tolerance for ``plain``, ``twin`` and ``mirror`` (lpm-dr with
+lattice.surface_correction = "off", "twin", "mirror").  Nothing here is used by the engine; it is an
+independent model of the rules (tools/validation/face_rules_lpm.py measures the engine itself).
 
-    tools/validation/face_rules.py --check                 # against build/release/lpm-dr (~10 s)
+    tools/validation/face_rules.py --check [--binary B]    # against build/release/lpm-dr (~10 s)
     tools/validation/face_rules.py --report [--json F]      # free-edge strip + cylindrical bending, all rules
 """
 from __future__ import annotations
@@ -237,12 +238,14 @@ def strip_measures(b: Box, u: np.ndarray, i_mid: int):
 
 
 def check(binary: Path) -> bool:
-    """The finite strip against lpm-dr, plain and corrected: particle displacements."""
+    """The finite strip against lpm-dr under each rule (lattice.surface_correction = "off", "twin",
+    "mirror"): particle displacements."""
     sys.path.insert(0, str(ROOT / "tools" / "validation"))
     import free_edge as V
     ok = True
-    for corr, rule in ((False, "plain"), (True, "twin")):
-        sc = V.scene("0-90s", 1.5, 2, 9, corr)
+    for corr, rule in (("off", "plain"), ("twin", "twin"), ("mirror", "mirror")):
+        sc = V.scene("0-90s", 1.5, 2, 9)
+        sc["lattice"]["surface_correction"] = corr
         # lpm-dr is geometrically exact, this model linear: compare at eps_x = 1e-6 (the nonlinear terms
         # are then 1e-6 of the displacements)
         sc["boundary"][1]["displacement"]["x"] *= 1e-3
@@ -302,10 +305,11 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--report", action="store_true")
+    ap.add_argument("--binary", type=Path, default=ROOT / "build" / "release" / "lpm-dr")
     ap.add_argument("--json", type=Path, default=ROOT / "docs" / "validation" / "face_rules.json")
     a = ap.parse_args()
     if a.check:
-        sys.exit(0 if check(ROOT / "build" / "release" / "lpm-dr") else 1)
+        sys.exit(0 if check(a.binary) else 1)
     if a.report:
         sys.path.insert(0, str(ROOT / "tools" / "fe"))
         import free_edge as FE
