@@ -1,7 +1,7 @@
-// What the surface correction (lattice.surface_correction) buys on a whole run: a coarse UD 90°
+// What the free-face rules (lattice.surface_correction) buy on a whole run: a coarse UD 90°
 // coupon (4 × 8 particle layers across its section) loses 14 % of its transverse modulus to the
-// free-surface layers; with the correction its modulus is that of the material. The reference is
-// E2 itself (uniaxial stress between roller grips), nothing taken from the engine.
+// free-surface layers; with the twin or the mirror rule its modulus is that of the material. The
+// reference is E2 itself (uniaxial stress between roller grips), nothing taken from the engine.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -20,12 +20,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double coupon_modulus(bool correction) {
+double coupon_modulus(const std::string& rule) {
   const double R = 0.0625, L = 5.0, W = 1.0, T = 0.5, pull = 0.005;
   nlohmann::json scene = {
       {"title", "ud90 modulus"},
       {"units", "mm-N-MPa"},
-      {"lattice", {{"radius", R}, {"surface_correction", correction}}},
+      {"lattice", {{"radius", R}, {"surface_correction", rule}}},
       {"materials",
        {{"m",
          {{"E1", 171420},
@@ -45,8 +45,7 @@ double coupon_modulus(bool correction) {
   auto model = lpm::app::build_model(lpm::config::parse_scene(scene.dump(), "ud90_modulus.json"));
   lpm::app::RunOptions options;
   options.output_directory =
-      fs::temp_directory_path() /
-      ("lpm_surface_" + std::to_string(correction) + "_" + std::to_string(::getpid()));
+      fs::temp_directory_path() / ("lpm_surface_" + rule + "_" + std::to_string(::getpid()));
   options.quiet = true;
   options.threads = 2;
   lpm::app::Simulation sim(model, options);
@@ -64,12 +63,15 @@ double coupon_modulus(bool correction) {
 
 }  // namespace
 
-TEST_CASE("surface correction: a coarse UD 90 coupon has the material's transverse modulus") {
+TEST_CASE("free-face rules: a coarse UD 90 coupon has the material's transverse modulus") {
   const double E2 = 9080;
-  const double plain = coupon_modulus(false), corrected = coupon_modulus(true);
+  const double plain = coupon_modulus("off"), twin = coupon_modulus("twin"),
+               mirror = coupon_modulus("mirror");
   MESSAGE("UD 90 coupon, 4 x 8 layers across: E "
-          << plain << " (" << 100 * (plain / E2 - 1) << " %) without, " << corrected << " ("
-          << 100 * (corrected / E2 - 1) << " %) with the surface correction");
+          << plain << " (" << 100 * (plain / E2 - 1) << " %) off, " << twin << " ("
+          << 100 * (twin / E2 - 1) << " %) twin, " << mirror << " (" << 100 * (mirror / E2 - 1)
+          << " %) mirror");
   CHECK(plain / E2 - 1 < -0.10);  // the free-surface layers are soft
-  CHECK(std::abs(corrected / E2 - 1) < 0.015);
+  CHECK(std::abs(twin / E2 - 1) < 0.015);
+  CHECK(std::abs(mirror / E2 - 1) < 0.015);
 }

@@ -35,6 +35,7 @@ const json kStrength = {{"criterion", "strength"}, {"Xt", Xt}, {"Yt", Yt}, {"S12
 
 /// A coupon L × W with the given plies (angle, thickness), rollers at both ends (x only, `grip`
 /// layers) and two pins against rigid-body motion; the right end is pulled by `pull` along x.
+/// The plain lattice (lattice.surface_correction "off"): the strength numbers of docs/failure.md.
 json coupon(double R, double L, double W, const std::vector<std::pair<double, double>>& plies,
             double pull, int increments, const json& failure_material = kStrength) {
   json stack = json::array();
@@ -45,7 +46,7 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
   }
   return {{"title", "coupon"},
           {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", R}}},
+          {"lattice", {{"radius", R}, {"surface_correction", "off"}}},
           {"materials", {{"m", im7(failure_material)}}},
           {"laminate", {{"plies", stack}}},
           {"specimen", {{"length", L}, {"width", W}}},
@@ -243,7 +244,7 @@ namespace {
 
 /// Double-cantilever beam: two 0° arms of thickness h, width b, pre-crack of length a in the
 /// mid-plane (a delamination cut-out), the arms' ends opened by ±delta, the far end held in x, y.
-/// Surface correction on (the side faces cut the crack front).
+/// Free-face rule "mirror" (the side faces cut the crack front).
 json dcb(double R, double a, double L, double b, double h, double delta, int increments,
          double G1c) {
   const double s = 2 * R;
@@ -252,7 +253,7 @@ json dcb(double R, double a, double L, double b, double h, double delta, int inc
   return {
       {"title", "dcb"},
       {"units", "mm-N-MPa"},
-      {"lattice", {{"radius", R}, {"surface_correction", true}}},
+      {"lattice", {{"radius", R}, {"surface_correction", "mirror"}}},
       {"materials", {{"m", m}}},
       {"laminate",
        {{"plies",
@@ -370,7 +371,7 @@ json compact_tension(double R, double delta, int increments) {
   const json energy = {{"criterion", "energy"}, {"G1c", 0.21}, {"G2c", 0.84}};
   return {{"title", "compact tension"},
           {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", R}, {"surface_correction", true}}},
+          {"lattice", {{"radius", R}, {"surface_correction", "mirror"}}},
           {"materials", {{"m", im7(energy)}}},
           {"laminate", {{"plies", {{{"material", "m"}, {"angle", 0}, {"thickness", T}}}}}},
           {"specimen",

@@ -110,7 +110,7 @@ def enf_scene(R: float, a_cut: float, failure: bool, name: str) -> dict:
     scene = {
         "title": f"ENF, UD 0 IM7/8552, a_cut = {a_cut:g}, R = {R:g}" + (", energy criterion" if failure else ""),
         "units": "mm-N-MPa",
-        "lattice": {"radius": R, "contact": True},
+        "lattice": {"radius": R, "surface_correction": "off", "contact": True},
         "materials": {"IM7/8552": mat},
         "laminate": lam,
         "specimen": {"length": lay["length"], "width": B,

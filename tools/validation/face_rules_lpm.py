@@ -8,9 +8,11 @@ Runs build/release/lpm-dr with lattice.surface_correction = "off", "twin" and "m
 * strip:   the free-edge strips of configs/validation/free_edge/ (finite strips, N2 layers long, the
            scenes of tools/validation/free_edge.py), compared with the CalculiX model stored in
            docs/validation/free_edge.json at the same points (width contraction dW, thickness change
-           dH at the edge column);
+           dH at the edge column); "off" and "twin" are lpm-dr's runs stored there (plain and
+           corrected), rerun for the two cheapest cases;
 * bending: the cylindrical-bending and square-plate scenes of tools/verify ([0/90/0] and
-           [0/90/90/0], Pagano's exact solutions), at the resolutions docs/verification.md uses.
+           [0/90/90/0], Pagano's exact solutions), at the resolutions docs/verification.md uses
+           (the plates up to ~30 000 particles).
 
 and writes docs/validation/face_rules_lpm.json and prints the tables of docs/validation/free_edge.md
 §5 and docs/surface_correction.md.  The prototype of the same rules (tools/validation/face_rules.py) is
@@ -41,6 +43,10 @@ def load_verify():
     return mod
 
 
+STORED = {"off": "plain", "twin": "corrected"}
+RERUN = {"0-90s_WH1.5_n2", "90-0s_WH1.5_n2"}
+
+
 def strips(rules, force, log=print):
     stored = json.loads((ROOT / "docs" / "validation" / "free_edge.json").read_text())["cases"]
     out = []
@@ -52,6 +58,16 @@ def strips(rules, force, log=print):
         rec = {"case": name, "stack": ref["stack"], "WH": c["WH"], "n": c["n"], "N2": N2,
                "fe_dW": ref["fe"]["dW"], "fe_dH_edge": ref["fe"]["dH_edge"], "rules": {}}
         for rule in rules:
+            if rule in STORED and name not in RERUN:
+                # lpm-dr's own runs of tools/validation/free_edge.py (plain = "off", corrected =
+                # "twin"); RERUN repeats one case to show they are reproduced.
+                cmp = ref["compare"][STORED[rule]]
+                run = ref["runs"][f"{STORED[rule]}_N{N2}"]
+                rec["rules"][rule] = {k: cmp[k] for k in ("dW_err_pct", "dH_edge_err_pct", "szz_rms_err_pct_of_max",
+                                                          "syz_rms_err_pct_of_max")}
+                rec["rules"][rule].update(particles=run["particles"], iterations=run["iterations"],
+                                          wall_seconds=run["wall_seconds"], source="docs/validation/free_edge.json")
+                continue
             sc = FEV.scene(c["stack"], c["WH"], c["n"], N2)
             sc["lattice"]["surface_correction"] = rule
             run = FEV.run_lpm(name, f"{rule}_N{N2}", sc, force)
@@ -72,7 +88,10 @@ def bending(rules, force, log=print):
     V = load_verify()
     cases = [V.cylindrical_case(S, n) for S, ns in ((4, (2, 4, 8, 12)), (10, (4, 6, 8)), (20, (2, 3, 4, 6)))
              for n in ns]
-    cases += [V.plate_case(ang, S, n, full=True) for (ang, S), ns in V.PLATE.items() for n in ns]
+    # The square plates at the resolutions of docs/verification.md up to ~30 000 particles.
+    cases += [V.plate_case(ang, S, n, full=True) for (ang, S), ns in
+              ((((0, 90, 0), 4), (2, 3, 4)), (((0, 90, 0), 10), (1, 2)), (((0, 90, 90, 0), 4), (1, 2, 3)),
+               (((0, 90, 90, 0), 10), (1,))) for n in ns]
     out = []
     for name, scene, meta in cases:
         rec = {"case": name, "meta": {k: v for k, v in meta.items() if not isinstance(v, (list, dict))},

@@ -24,7 +24,7 @@ struct Scene {
   // free face (or a hole) makes up for its missing bonds. `off`: it does not (docs/theory.md
   // exactly); `twin`: a missing bond is replaced by its collinear opposite bond; `mirror`: by the
   // mean of that and of its mirror image across the face (right in stretching and in bending).
-  FaceRule surface_correction = FaceRule::off;
+  FaceRule surface_correction = FaceRule::mirror;
   // Crack-face contact (forces/contact.hpp): a compression-only, frictionless normal spring between
   // axial neighbours with no intact bond (cut-out or broken), stiffness contact_penalty·2R·E_axis.
   bool contact = false;
