@@ -307,21 +307,19 @@ TEST_CASE(
                     << 100 * (P_max / P_beam - 1) << " %), vs the uncorrected " << P_plain << " ("
                     << 100 * (P_max / P_plain - 1) << " %); " << r.history.size() << " rows, "
                     << r.summary.broken_bonds << " bonds");
-  // Measured (deterministic for any thread count): C +9.5 % over corrected beam theory, i.e. the
-  // lattice's arms bend as if the crack were 0.37 mm (3 %) longer than a + χh; without the surface
-  // correction +12.3 % (docs/failure.md). A bracket around the measured value, not a bound, so
-  // that a change in either direction fails.
-  CHECK(C / C_beam - 1 > 0.08);
-  CHECK(C / C_beam - 1 < 0.11);
+  // Measured (deterministic for any thread count), free-face rule "mirror": C +11.4 % over
+  // corrected beam theory; the twin rule, stiffer in bending (docs/surface_correction.md), gave
+  // +9.5 %, the plain lattice +12.3 % (docs/failure.md). A bracket around the measured value, not a
+  // bound, so that a change in either direction fails.
+  CHECK(C / C_beam - 1 > 0.105);
+  CHECK(C / C_beam - 1 < 0.12);
   // Only interface bonds break: the crack runs along the pre-crack plane.
   CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
-  // Measured: P_c −14.8 %. With the surface correction (lattice.surface_correction: the crack
-  // front's bonds at the side faces count fully) the lattice's fracture energy, measured by the
-  // energy balance without beam theory, is 0.75 G1c at this resolution; √0.75 (−13 %) at the 3 %
-  // longer effective crack of the compliance above (−3 %) predicts −16 %. Without the correction
-  // 0.66 G1c and P_c −21.8 % (predicted −21.8 %; docs/failure.md). Bracketed like the compliance.
-  CHECK(P_max / P_beam - 1 > -0.17);
-  CHECK(P_max / P_beam - 1 < -0.13);
+  // Measured: P_c −18.75 % with the mirror rule; −14.8 % with the twin rule (fracture energy by the
+  // energy balance 0.75 G1c at this resolution), −21.8 % plain (0.66 G1c; docs/failure.md).
+  // Bracketed like the compliance.
+  CHECK(P_max / P_beam - 1 > -0.20);
+  CHECK(P_max / P_beam - 1 < -0.175);
   // The crack grows stably after the peak: the load falls while the opening grows.
   CHECK(r.history.back().group_values[6 * r.right + 5] < P_max);
   CHECK(r.symmetric_every_row);

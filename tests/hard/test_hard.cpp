@@ -2,7 +2,9 @@
 // answer (checked against an independent solution: CLT, isotropic elasticity, beam theory) or a
 // clear stop (exit code, message, checkpoint). Most run the lpm-dr binary on small scenes built
 // here; a few use the library where the CLI cannot reach (fragment masses, broken solver masses).
-// Every scene is small (< 3 200 particles): the whole file runs in well under a minute.
+// Every scene is small (< 3 200 particles): the whole file runs in well under a minute. The scenes
+// run the plain lattice (lattice.surface_correction "off"): the brackets below were measured on it,
+// and a 2 × 2 bar is all edges, where the default free-face rule changes the stiffness by half.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -134,7 +136,7 @@ json coupon(const json& material, const std::vector<int>& angles, int layers, do
   return {
       {"title", "coupon"},
       {"units", "mm-N-MPa"},
-      {"lattice", {{"radius", R}}},
+      {"lattice", {{"radius", R}, {"surface_correction", "off"}}},
       {"materials", {{"ply", material}}},
       {"laminate", {{"plies", plies}}},
       {"specimen", {{"length", L}, {"width", W}}},
@@ -181,7 +183,7 @@ json failing_bar(int nx, int n, const json& boundary, int increments) {
   return {
       {"title", "bar"},
       {"units", "mm-N-MPa"},
-      {"lattice", {{"radius", 0.5}}},
+      {"lattice", {{"radius", 0.5}, {"surface_correction", "off"}}},
       {"materials",
        {{"m",
          {{"E", 1000},
@@ -415,7 +417,7 @@ json block(int n, double nu, bool confined) {
   }
   return {{"title", "block"},
           {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", 0.5}}},
+          {"lattice", {{"radius", 0.5}, {"surface_correction", "off"}}},
           {"materials", {{"m", {{"E", 1000}, {"nu", nu}}}}},
           {"laminate", {{"plies", {{{"material", "m"}, {"thickness", n}}}}}},
           {"specimen", {{"length", n}, {"width", n}}},
@@ -676,7 +678,7 @@ TEST_CASE(
   const auto dir = scratch("diverge");
   json scene = {{"title", "crush"},
                 {"units", "mm-N-MPa"},
-                {"lattice", {{"radius", 0.5}}},
+                {"lattice", {{"radius", 0.5}, {"surface_correction", "off"}}},
                 {"materials", {{"m", {{"E", 1000}, {"nu", 0.25}}}}},
                 {"laminate", {{"plies", {{{"material", "m"}, {"thickness", 2}}}}}},
                 {"specimen", {{"length", 6}, {"width", 2}}},
