@@ -857,6 +857,11 @@ def write(results: dict, md_path: Path, img: Path):
         "Wall times are those of this 2-core machine shared with other jobs (load average 6–8), 2 threads; "
         "they vary by 2× between repeated runs.")
     add("")
+    add("What is verified is the plain lattice of docs/theory.md: every scene sets `lattice.surface_correction` to "
+        "`\"off\"`. The default free-face rule (`\"mirror\"`) on the bending scenes is measured in "
+        "docs/validation/free_edge.md §5 and docs/surface_correction.md (`tools/validation/face_rules_lpm.py`): "
+        "within 0.15 point of these numbers in cylindrical bending, slightly closer to Pagano in the square plates.")
+    add("")
     add("Rerun: `tools/verify` (≈ 30–40 min here for the accuracy cases, plus ≈ 25 min for the speed study; cached runs "
         "are skipped, `--force` reruns; `--only cyl,plate,...`). The speed study against CalculiX alone (§6): "
         "`tools/verify --only speed [--force]` (needs `ccx` and `/usr/bin/time`; its timings are only comparable "
