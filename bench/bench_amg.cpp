@@ -58,7 +58,8 @@ double heap_bytes() {
 std::string open_hole_scene(int n) {
   const double R = 0.0625 / n, h = 2 * R, W = 2.0, L = 4.0, T = 0.5;
   char text[2048];
-  std::snprintf(text, sizeof text, R"({"units": "mm-N-MPa", "lattice": {"radius": %.17g},
+  std::snprintf(text, sizeof text,
+                R"({"units": "mm-N-MPa", "lattice": {"radius": %.17g, "surface_correction": "off"},
     "materials": {"IM7/8552": {"E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290,
       "G23": 3500, "nu12": 0.32, "nu13": 0.32, "nu23": 0.30}},
     "laminate": {"plies": [{"material": "IM7/8552", "angle": 0, "thickness": 0.125},

@@ -30,7 +30,8 @@ std::string scene_json(int nx, int ny, int layers) {
     return "{\"material\": \"IM7\", \"angle\": " + std::to_string(angle) +
            ", \"thickness\": " + std::to_string(t) + "}";
   };
-  return std::string(R"({"units": "mm-N-MPa", "lattice": {"radius": 0.5}, "materials": {"IM7": {
+  return std::string(
+             R"({"units": "mm-N-MPa", "lattice": {"radius": 0.5, "surface_correction": "off"}, "materials": {"IM7": {
     "E1": 171420, "E2": 9080, "E3": 9080, "G12": 5290, "G13": 5290, "G23": 3500,
     "nu12": 0.32, "nu13": 0.32, "nu23": 0.30}}, "laminate": {"plies": [)") +
          ply(0) + "," + ply(90) + "," + ply(90) + "," + ply(0) +

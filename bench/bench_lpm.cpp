@@ -230,7 +230,8 @@ std::string scene_json(const SceneSpec& s) {
   const double h = 2.0 * s.radius;
   std::ostringstream j;
   j << "{\n  \"title\": \"bench " << s.name() << "\",\n  \"units\": \"mm-N-MPa\",\n";
-  j << "  \"lattice\": { \"radius\": " << fmt(s.radius) << " },\n";
+  // The plain lattice (docs/theory.md), as the peer models it and docs/performance.md measured.
+  j << "  \"lattice\": { \"radius\": " << fmt(s.radius) << ", \"surface_correction\": \"off\" },\n";
   if (s.material == "cauchy") {
     j << "  \"materials\": { \"iso\": { \"E\": 1000, \"nu\": 0.25 } },\n";
     j << "  \"laminate\": { \"plies\": [ { \"material\": \"iso\", \"angle\": 0, \"thickness\": "

@@ -14,9 +14,9 @@ namespace lpm::app {
 std::size_t estimate_memory_bytes(std::size_t sites) {
   // Per particle: site (12) + position (24) + ply (1) + boundary (3 + 48) + solver state
   // (u, u_prev, v, f, r, r_prev, mass: 7 × 24) + shell sums (32); per bond end (18 per particle):
-  // neighbour (4) + direction (1) + state (1) + surface weight (1) + critical stretch (8). Plus
-  // ~20 % for set-up.
-  const double per_particle = 12 + 24 + 1 + 51 + 7 * 24 + 32 + 18 * (4 + 1 + 1 + 1 + 8);
+  // neighbour (4) + direction (1) + state (1) + critical stretch (8) + the default free-face
+  // rule's slot and mate slot (8; the twin rule needs 1, none 0). Plus ~20 % for set-up.
+  const double per_particle = 12 + 24 + 1 + 51 + 7 * 24 + 32 + 18 * (4 + 1 + 1 + 8 + 8);
   return static_cast<std::size_t>(1.2 * per_particle * static_cast<double>(sites));
 }
 

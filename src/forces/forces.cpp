@@ -154,12 +154,6 @@ void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, doubl
   }
 }
 
-// Pass 2 for one particle. One square root and one division per bond end: f += (F / l) r with
-// r = ξ + η (the unit vector is never formed). Nonlocal = false (every T = 0) drops the shell-sum
-// terms and their loads entirely. The bond ends of a row are independent until the three sums, so
-// the out-of-order core overlaps the square roots and divisions of consecutive ends; a variant that
-// staged the row into local arrays and ran sqrtpd/divpd on pairs of ends (SSE2) executed more
-// instructions and was measured slower (docs/performance.md, "Optimisation log").
 // Which free-face rule a kernel instance is compiled for (docs/surface_correction.md).
 enum class Faces { none, twin, mirror };
 
@@ -180,6 +174,12 @@ inline double cross_half_sum(const LatticeView& v, const DirectionTable& dt,
   return x;
 }
 
+// Pass 2 for one particle. One square root and one division per bond end: f += (F / l) r with
+// r = ξ + η (the unit vector is never formed). Nonlocal = false (every T = 0) drops the shell-sum
+// terms and their loads entirely. The bond ends of a row are independent until the three sums, so
+// the out-of-order core overlaps the square roots and divisions of consecutive ends; a variant that
+// staged the row into local arrays and ran sqrtpd/divpd on pairs of ends (SSE2) executed more
+// instructions and was measured slower (docs/performance.md, "Optimisation log").
 template <bool Nonlocal, Faces Rule>
 inline void particle_force(const LatticeView& v, const DirectionTable& dt,
                            const double* __restrict u, const double* __restrict sums, std::size_t i,
