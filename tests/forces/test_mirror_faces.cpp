@@ -147,7 +147,8 @@ TEST_CASE(
         um[k] -= h;
         worst = std::max(worst, std::abs(-(energy_at(m, up) - energy_at(m, um)) / (2 * h) - f[k]));
       }
-      MESSAGE(std::string(materials) << " pass " << pass << ": max |f + dE/du| / max |f| = " << worst / scale);
+      MESSAGE(std::string(materials)
+              << " pass " << pass << ": max |f + dE/du| / max |f| = " << worst / scale);
       CHECK(worst < 1e-6 * scale);
       // The general kernel (compute_internal_forces) agrees with the fused one.
       std::vector<double> f_general(3 * n);
@@ -172,8 +173,8 @@ TEST_CASE(
         worst_t = std::max(worst_t, std::abs(numeric - Kp[k]));
         scale_t = std::max(scale_t, std::abs(Kp[k]));
       }
-      MESSAGE(std::string(materials) << " pass " << pass
-                        << ": max |K p - FD| / max |K p| = " << worst_t / scale_t);
+      MESSAGE(std::string(materials)
+              << " pass " << pass << ": max |K p - FD| / max |K p| = " << worst_t / scale_t);
       CHECK(worst_t < 1e-6 * scale_t);
     }
   }
