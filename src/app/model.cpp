@@ -14,9 +14,9 @@ namespace lpm::app {
 std::size_t estimate_memory_bytes(std::size_t sites) {
   // Per particle: site (12) + position (24) + ply (1) + boundary (3 + 48) + solver state
   // (u, u_prev, v, f, r, r_prev, mass: 7 × 24) + shell sums (32); per bond end (18 per particle):
-  // neighbour (4) + direction (1) + state (1) + surface weight (1) + critical stretch (8). Plus
-  // ~20 % for set-up.
-  const double per_particle = 12 + 24 + 1 + 51 + 7 * 24 + 32 + 18 * (4 + 1 + 1 + 1 + 8);
+  // neighbour (4) + direction (1) + state (1) + critical stretch (8) + the default free-face
+  // rule's slot and mate slot (8; the twin rule needs 1, none 0). Plus ~20 % for set-up.
+  const double per_particle = 12 + 24 + 1 + 51 + 7 * 24 + 32 + 18 * (4 + 1 + 1 + 8 + 8);
   return static_cast<std::size_t>(1.2 * per_particle * static_cast<double>(sites));
 }
 
@@ -157,13 +157,16 @@ Model build_model(const config::Scene& scene, const ModelPart* part) {
   model.constants = bonds::make_bond_constants(scene.radius, springs, angles);
   model.boundary = part ? part->boundary(model.grid, model.particles)
                         : loading::make_boundary(scene.groups, model.grid, model.particles);
-  if (scene.surface_correction) {
+  if (scene.surface_correction != config::FaceRule::off) {
     std::vector<std::uint8_t> prescribed_axes(model.particles.size(), 0);
     for (std::size_t i = 0; i < model.particles.size(); ++i)
       for (int a = 0; a < 3; ++a)
         if (model.boundary.dof_kind[3 * i + a] == loading::kPrescribed)
           prescribed_axes[i] |= static_cast<std::uint8_t>(1 << a);
-    bonds::apply_surface_correction(model.bonds, model.grid, model.particles, prescribed_axes);
+    if (scene.surface_correction == config::FaceRule::twin)
+      bonds::apply_surface_correction(model.bonds, model.grid, model.particles, prescribed_axes);
+    else
+      bonds::apply_mirror_correction(model.bonds, model.grid, model.particles, prescribed_axes);
   }
   if (scene.contact) {
     // Per ply and global axis: penalty · 2R · E_axis (a 90° ply has E1 along y).
@@ -223,9 +226,12 @@ std::string describe_model(const Model& m) {
   if (!m.bonds.weight.empty()) {
     std::size_t doubled = 0;
     for (auto w : m.bonds.weight) doubled += (w & 1);
-    out << "surface    correction on: " << doubled
+    out << "surface    correction \"twin\": " << doubled
         << " bond ends stand in for their missing collinear twin\n";
   }
+  if (!m.bonds.ghosts.empty())
+    out << "surface    correction \"mirror\": " << m.bonds.ghosts.num_slots()
+        << " bond ends stand in for missing bonds (mean of the opposite and the mirror bond)\n";
   out << "memory     about " << std::fixed << std::setprecision(1)
       << static_cast<double>(estimate_memory_bytes(m.particles.size())) / (1 << 20) << " MiB\n"
       << std::defaultfloat;

@@ -35,6 +35,7 @@ const json kStrength = {{"criterion", "strength"}, {"Xt", Xt}, {"Yt", Yt}, {"S12
 
 /// A coupon L × W with the given plies (angle, thickness), rollers at both ends (x only, `grip`
 /// layers) and two pins against rigid-body motion; the right end is pulled by `pull` along x.
+/// The plain lattice (lattice.surface_correction "off"): the strength numbers of docs/failure.md.
 json coupon(double R, double L, double W, const std::vector<std::pair<double, double>>& plies,
             double pull, int increments, const json& failure_material = kStrength) {
   json stack = json::array();
@@ -45,7 +46,7 @@ json coupon(double R, double L, double W, const std::vector<std::pair<double, do
   }
   return {{"title", "coupon"},
           {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", R}}},
+          {"lattice", {{"radius", R}, {"surface_correction", "off"}}},
           {"materials", {{"m", im7(failure_material)}}},
           {"laminate", {{"plies", stack}}},
           {"specimen", {{"length", L}, {"width", W}}},
@@ -261,7 +262,7 @@ namespace {
 
 /// Double-cantilever beam: two 0° arms of thickness h, width b, pre-crack of length a in the
 /// mid-plane (a delamination cut-out), the arms' ends opened by ±delta, the far end held in x, y.
-/// Surface correction on (the side faces cut the crack front).
+/// Free-face rule "mirror" (the side faces cut the crack front).
 json dcb(double R, double a, double L, double b, double h, double delta, int increments,
          double G1c) {
   const double s = 2 * R;
@@ -270,7 +271,7 @@ json dcb(double R, double a, double L, double b, double h, double delta, int inc
   return {
       {"title", "dcb"},
       {"units", "mm-N-MPa"},
-      {"lattice", {{"radius", R}, {"surface_correction", true}}},
+      {"lattice", {{"radius", R}, {"surface_correction", "mirror"}}},
       {"materials", {{"m", m}}},
       {"laminate",
        {{"plies",
@@ -324,21 +325,19 @@ TEST_CASE(
                     << 100 * (P_max / P_beam - 1) << " %), vs the uncorrected " << P_plain << " ("
                     << 100 * (P_max / P_plain - 1) << " %); " << r.history.size() << " rows, "
                     << r.summary.broken_bonds << " bonds");
-  // Measured (deterministic for any thread count): C +9.5 % over corrected beam theory, i.e. the
-  // lattice's arms bend as if the crack were 0.37 mm (3 %) longer than a + χh; without the surface
-  // correction +12.3 % (docs/failure.md). A bracket around the measured value, not a bound, so
-  // that a change in either direction fails.
-  CHECK(C / C_beam - 1 > 0.08);
-  CHECK(C / C_beam - 1 < 0.11);
+  // Measured (deterministic for any thread count), free-face rule "mirror": C +11.4 % over
+  // corrected beam theory; the twin rule, stiffer in bending (docs/surface_correction.md), gave
+  // +9.5 %, the plain lattice +12.3 % (docs/failure.md). A bracket around the measured value, not a
+  // bound, so that a change in either direction fails.
+  CHECK(C / C_beam - 1 > 0.105);
+  CHECK(C / C_beam - 1 < 0.12);
   // Only interface bonds break: the crack runs along the pre-crack plane.
   CHECK(r.history.back().broken_by_group[3] == r.history.back().broken_bonds);
-  // Measured: P_c −14.8 %. With the surface correction (lattice.surface_correction: the crack
-  // front's bonds at the side faces count fully) the lattice's fracture energy, measured by the
-  // energy balance without beam theory, is 0.75 G1c at this resolution; √0.75 (−13 %) at the 3 %
-  // longer effective crack of the compliance above (−3 %) predicts −16 %. Without the correction
-  // 0.66 G1c and P_c −21.8 % (predicted −21.8 %; docs/failure.md). Bracketed like the compliance.
-  CHECK(P_max / P_beam - 1 > -0.17);
-  CHECK(P_max / P_beam - 1 < -0.13);
+  // Measured: P_c −18.75 % with the mirror rule; −14.8 % with the twin rule (fracture energy by the
+  // energy balance 0.75 G1c at this resolution), −21.8 % plain (0.66 G1c; docs/failure.md).
+  // Bracketed like the compliance.
+  CHECK(P_max / P_beam - 1 > -0.20);
+  CHECK(P_max / P_beam - 1 < -0.175);
   // The crack grows stably after the peak: the load falls while the opening grows.
   CHECK(r.history.back().group_values[6 * r.right + 5] < P_max);
   CHECK(r.symmetric_every_row);
@@ -388,7 +387,7 @@ json compact_tension(double R, double delta, int increments) {
   const json energy = {{"criterion", "energy"}, {"G1c", 0.21}, {"G2c", 0.84}};
   return {{"title", "compact tension"},
           {"units", "mm-N-MPa"},
-          {"lattice", {{"radius", R}, {"surface_correction", true}}},
+          {"lattice", {{"radius", R}, {"surface_correction", "mirror"}}},
           {"materials", {{"m", im7(energy)}}},
           {"laminate", {{"plies", {{{"material", "m"}, {"angle", 0}, {"thickness", T}}}}}},
           {"specimen",

@@ -1,12 +1,13 @@
 // The assembled stiffness (solver/stiffness.hpp) against the matrix-free tangent product and
 // against finite differences of the forces: K·v must equal the tangent applied to v, on a cross-ply
-// block with a hole, broken bonds, the surface correction and constrained DOFs.
+// block with a hole, broken bonds, the free-face rules (twin, mirror) and constrained DOFs.
 #include <doctest/doctest.h>
 
 #include <cmath>
 
 #include "../support/scenes.hpp"
 #include "lpm/forces/forces.hpp"
+#include "lpm/solver/solver.hpp"
 #include "lpm/solver/sparse_factor.hpp"
 #include "lpm/solver/stiffness.hpp"
 
@@ -14,9 +15,15 @@ using namespace lpm;
 
 namespace {
 
-app::Model holed_cross_ply(bool surface_correction) {
-  auto m = test::model_from(
-      test::with_surface_correction(test::holed_cross_ply_scene(), surface_correction));
+// `rule`: the JSON value of lattice.surface_correction; `cauchy`: an isotropic ν = ¼ material
+// (every T = 0, no nonlocal couplings: the mirror rule's cross couplings alone reach two hops).
+app::Model holed_cross_ply(const std::string& rule, bool cauchy = false) {
+  std::string scene = test::with_face_rule(test::holed_cross_ply_scene(), rule);
+  if (cauchy) {
+    const std::string im7 = test::kIM7;
+    scene.replace(scene.find(im7), im7.size(), R"("IM7": {"E": 10000, "nu": 0.25})");
+  }
+  auto m = test::model_from(scene);
   for (std::uint32_t b = 5; b < m.bonds.num_bond_ends(); b += 29) {
     m.bonds.state[b] = bonds::kBroken;
     m.bonds.state[m.bonds.mate(b)] = bonds::kBroken;
@@ -33,10 +40,15 @@ double max_abs(const std::vector<double>& v) {
 }  // namespace
 
 TEST_CASE("assembled stiffness: K v equals the matrix-free tangent (hole, broken bonds)") {
-  for (bool corrected : {false, true}) {
-    CAPTURE(corrected);
-    const auto m = holed_cross_ply(corrected);
-    REQUIRE(corrected == !m.bonds.weight.empty());
+  const std::pair<const char*, bool> cases[] = {
+      {"false", false}, {"true", false}, {"\"mirror\"", false}, {"\"mirror\"", true}};
+  for (const auto& [rule, cauchy] : cases) {
+    CAPTURE(rule);
+    CAPTURE(cauchy);
+    const auto m = holed_cross_ply(rule, cauchy);
+    REQUIRE((std::string(rule) == "true") == !m.bonds.weight.empty());
+    REQUIRE((std::string(rule) == "\"mirror\"") == !m.bonds.ghosts.empty());
+    REQUIRE(m.constants.nonlocal == !cauchy);
     const std::size_t n = m.particles.size();
     const auto view = m.view();
     const auto u = test::random_field(3 * n, 0.02, 21);
@@ -97,32 +109,35 @@ TEST_CASE("assembled stiffness: K v equals the matrix-free tangent (hole, broken
 }
 
 TEST_CASE("assembled stiffness: the tangent is the derivative of the forces (finite differences)") {
-  const auto m = holed_cross_ply(true);
-  const std::size_t n = m.particles.size();
-  const auto view = m.view();
-  const auto u = test::random_field(3 * n, 0.02, 31);
-  std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
-  forces::internal_forces(view, u.data(), sums.data(), f.data());
-  auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
-  solver::assemble_stiffness(view, u.data(), sums.data(), nullptr, K);
-  const auto p = test::random_field(3 * n, 1.0, 32);
-  std::vector<double> Ap(3 * n), fp(3 * n), fm(3 * n), sp(sums.size()), sm(sums.size());
-  K.multiply(p.data(), Ap.data());
-  const double h = 1e-6;
-  auto up = u, um = u;
-  for (std::size_t k = 0; k < 3 * n; ++k) up[k] += h * p[k], um[k] -= h * p[k];
-  forces::internal_forces(view, up.data(), sp.data(), fp.data());
-  forces::internal_forces(view, um.data(), sm.data(), fm.data());
-  double worst = 0;
-  for (std::size_t k = 0; k < 3 * n; ++k)
-    worst = std::max(worst, std::abs(-(fp[k] - fm[k]) / (2 * h) - Ap[k]));
-  INFO("max |K p - FD| = " << worst << ", max |K p| = " << max_abs(Ap));
-  CHECK(worst < 1e-6 * max_abs(Ap));
+  for (const char* rule : {"true", "\"mirror\""}) {
+    CAPTURE(rule);
+    const auto m = holed_cross_ply(rule);
+    const std::size_t n = m.particles.size();
+    const auto view = m.view();
+    const auto u = test::random_field(3 * n, 0.02, 31);
+    std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
+    forces::internal_forces(view, u.data(), sums.data(), f.data());
+    auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
+    solver::assemble_stiffness(view, u.data(), sums.data(), nullptr, K);
+    const auto p = test::random_field(3 * n, 1.0, 32);
+    std::vector<double> Ap(3 * n), fp(3 * n), fm(3 * n), sp(sums.size()), sm(sums.size());
+    K.multiply(p.data(), Ap.data());
+    const double h = 1e-6;
+    auto up = u, um = u;
+    for (std::size_t k = 0; k < 3 * n; ++k) up[k] += h * p[k], um[k] -= h * p[k];
+    forces::internal_forces(view, up.data(), sp.data(), fp.data());
+    forces::internal_forces(view, um.data(), sm.data(), fm.data());
+    double worst = 0;
+    for (std::size_t k = 0; k < 3 * n; ++k)
+      worst = std::max(worst, std::abs(-(fp[k] - fm[k]) / (2 * h) - Ap[k]));
+    INFO("max |K p - FD| = " << worst << ", max |K p| = " << max_abs(Ap));
+    CHECK(worst < 1e-6 * max_abs(Ap));
+  }
 }
 
 TEST_CASE(
     "assembled stiffness: the local stencil is one hop, positive definite once held, and factors") {
-  const auto m = holed_cross_ply(false);
+  const auto m = holed_cross_ply("false");
   const std::size_t n = m.particles.size();
   const auto view = m.view();
   auto full = solver::stiffness_pattern(view, solver::Stencil::tangent);
@@ -149,4 +164,35 @@ TEST_CASE(
   double worst = 0;
   for (std::size_t k = 0; k < 3 * n; ++k) worst = std::max(worst, std::abs(Kx[k] - b[k]));
   CHECK(worst < 1e-8 * max_abs(b));
+}
+
+TEST_CASE(
+    "ADR masses: each particle's Gerschgorin mass bounds the absolute row sums of the assembled "
+    "stiffness, under each free-face rule") {
+  // The explicit step is stable when 4 m_i ≥ Σ_j |K_ij| over every row of particle i
+  // (docs/solvers.md); the masses (solver/equilibrium.cpp) add a 10 % margin. The mirror rule's
+  // cross couplings are entries of K like the nonlocal ones: a bound without them falls short at
+  // the faces.
+  for (const char* rule : {"false", "true", "\"mirror\""}) {
+    CAPTURE(rule);
+    const auto m = holed_cross_ply(rule);
+    const std::size_t n = m.particles.size();
+    const auto view = m.view();
+    auto K = solver::stiffness_pattern(view, solver::Stencil::tangent);
+    solver::assemble_stiffness(view, nullptr, nullptr, nullptr, K);
+    const auto relax = solver::make_solver(config::SolverMethod::adr, view, m.boundary);
+    const auto& inverse_mass = relax->inverse_masses();
+    double worst = 0;  // largest row sum / (4 m / 1.1)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int r = 0; r < 3; ++r) {
+        double row = 0;
+        for (std::uint32_t blk = K.row_begin[i]; blk < K.row_begin[i + 1]; ++blk)
+          for (int c = 0; c < 3; ++c) row += std::abs(K.value[9 * blk + 3 * r + c]);
+        const double bound = 4.0 / (1.1 * inverse_mass[3 * i + r]);
+        worst = std::max(worst, row / bound);
+      }
+    }
+    MESSAGE("largest |K| row sum / Gerschgorin bound (" << std::string(rule) << "): " << worst);
+    CHECK(worst <= 1.0 + 1e-12);
+  }
 }
