@@ -37,18 +37,16 @@ if(LPM_WITH_CHOLMOD)
   endif()
 endif()
 
-# hypre's BoomerAMG, for bench/bench_amg only (docs/solvers.md, "BoomerAMG against the factor"):
-# the engine does not use it. Debian: libhypre-dev, built with OpenMPI, hence MPI.
-option(LPM_WITH_HYPRE "Build bench_amg (hypre BoomerAMG against the CHOLMOD factor)" OFF)
+# hypre's BoomerAMG: the engine's newton-amg method and bench/bench_amg (docs/solvers.md,
+# "newton-amg" and "BoomerAMG against the factor"). Debian: libhypre-dev, built with OpenMPI (no
+# OpenMP), hence MPI: the CLI and test mains then initialise MPI and hypre (solver/hypre_runtime.hpp).
+option(LPM_WITH_HYPRE "hypre BoomerAMG: the newton-amg solver method and bench_amg" OFF)
 if(LPM_WITH_HYPRE)
   find_path(HYPRE_INCLUDE_DIR HYPRE_parcsr_ls.h PATH_SUFFIXES hypre)
   find_library(HYPRE_LIBRARY HYPRE)
   find_package(MPI REQUIRED COMPONENTS C)
   if(NOT HYPRE_INCLUDE_DIR OR NOT HYPRE_LIBRARY)
     message(FATAL_ERROR "hypre not found: install libhypre-dev or configure with -DLPM_WITH_HYPRE=OFF")
-  endif()
-  if(NOT LPM_WITH_CHOLMOD)
-    message(FATAL_ERROR "LPM_WITH_HYPRE needs LPM_WITH_CHOLMOD (bench_amg compares the two)")
   endif()
   add_library(hypre::hypre UNKNOWN IMPORTED)
   set_target_properties(hypre::hypre PROPERTIES IMPORTED_LOCATION "${HYPRE_LIBRARY}"
@@ -88,6 +86,13 @@ if(LPM_WITH_CHOLMOD)
   target_include_directories(lpm SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
   target_link_libraries(lpm PRIVATE ${CHOLMOD_LIBRARY})
   target_compile_definitions(lpm PRIVATE LPM_HAVE_CHOLMOD=1)
+endif()
+if(LPM_WITH_HYPRE)
+  # PUBLIC: the headers declare the hypre-backed classes only in such builds (solver/boomeramg.hpp).
+  target_compile_definitions(lpm PUBLIC LPM_HAVE_HYPRE=1)
+  # Only MPI's C API is called: keep OpenMPI's/MPICH's C++ bindings (and their library) out.
+  target_compile_definitions(lpm PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_link_libraries(lpm PRIVATE hypre::hypre)
 endif()
 
 add_executable(lpm-dr src/app/main.cpp)

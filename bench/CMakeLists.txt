@@ -5,8 +5,9 @@ target_link_libraries(bench_lpm PRIVATE lpm cxxopts::cxxopts lpm_warnings)
 # bench_factor: sparse factor sizes and times on laminate-shaped lattices (docs/solvers.md).
 add_executable(bench_factor bench_factor.cpp)
 target_link_libraries(bench_factor PRIVATE lpm lpm_warnings)
-# bench_amg: hypre BoomerAMG against the CHOLMOD factor as CG's preconditioner (docs/solvers.md).
-if(LPM_WITH_HYPRE)
+# bench_amg: hypre BoomerAMG against the CHOLMOD factor as CG's preconditioner (docs/solvers.md);
+# it needs both.
+if(LPM_WITH_HYPRE AND LPM_WITH_CHOLMOD)
   add_executable(bench_amg bench_amg.cpp)
   target_link_libraries(bench_amg PRIVATE lpm hypre::hypre lpm_warnings)
   # Only MPI's C API is called: keep OpenMPI's/MPICH's C++ bindings (and their library) out.

@@ -10,12 +10,7 @@
 // Usage: bench_amg [--sizes 1,2] [--json FILE] [--max-factor-gb 8] [--max-factor-gflop X]
 //                  [--settings NAME,...] [--stencils local,tangent] [--rhs load|broken-bond]
 //                  [--crack]
-#include <HYPRE.h>
-#include <HYPRE_IJ_mv.h>
-#include <HYPRE_parcsr_ls.h>
-#include <_hypre_parcsr_ls.h>
 #include <malloc.h>
-#include <mpi.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -35,6 +30,8 @@
 
 #include "lpm/app/model.hpp"
 #include "lpm/config/scene.hpp"
+#include "lpm/solver/boomeramg.hpp"
+#include "lpm/solver/hypre_runtime.hpp"
 #include "lpm/solver/sparse_factor.hpp"
 #include "lpm/solver/stiffness.hpp"
 
@@ -149,70 +146,7 @@ double time_per_call(const std::function<void()>& f, int min_reps, double min_se
   return elapsed / reps;
 }
 
-// A hypre IJ/ParCSR copy of the block matrix (rank 0 owns every row). Exact zeros of the 3 × 3
-// blocks (axis-aligned bonds, broken bonds, the cleared couplings of constrained DOFs) are left
-// out, except on the diagonal: AMG's strength of connection and complexity should see the
-// couplings there are, not the block pattern.
-struct HypreMatrix {
-  HYPRE_IJMatrix ij = nullptr;
-  HYPRE_ParCSRMatrix parcsr = nullptr;
-  double nonzeros = 0;
-  explicit HypreMatrix(const solver::BlockSparseMatrix& K) {
-    const auto m = static_cast<HYPRE_BigInt>(3 * K.num_particles);
-    HYPRE_IJMatrixCreate(MPI_COMM_WORLD, 0, m - 1, 0, m - 1, &ij);
-    HYPRE_IJMatrixSetObjectType(ij, HYPRE_PARCSR);
-    std::vector<HYPRE_Int> row_sizes(static_cast<std::size_t>(m));
-    for (std::size_t i = 0; i < K.num_particles; ++i)
-      for (int r = 0; r < 3; ++r)
-        row_sizes[3 * i + r] = static_cast<HYPRE_Int>(3 * (K.row_begin[i + 1] - K.row_begin[i]));
-    HYPRE_IJMatrixSetRowSizes(ij, row_sizes.data());
-    HYPRE_IJMatrixInitialize(ij);
-    std::vector<HYPRE_BigInt> cols;
-    std::vector<double> vals;
-    for (std::size_t i = 0; i < K.num_particles; ++i)
-      for (int r = 0; r < 3; ++r) {
-        cols.clear(), vals.clear();
-        const auto row = static_cast<HYPRE_BigInt>(3 * i + r);
-        for (std::uint32_t blk = K.row_begin[i]; blk < K.row_begin[i + 1]; ++blk)
-          for (int c = 0; c < 3; ++c) {
-            const auto col = static_cast<HYPRE_BigInt>(3 * K.column[blk] + c);
-            const double v = K.value[9 * blk + 3 * r + c];
-            if (v != 0.0 || col == row) cols.push_back(col), vals.push_back(v);
-          }
-        auto ncols = static_cast<HYPRE_Int>(cols.size());
-        nonzeros += double(ncols);
-        HYPRE_IJMatrixSetValues(ij, 1, &ncols, &row, cols.data(), vals.data());
-      }
-    HYPRE_IJMatrixAssemble(ij);
-    HYPRE_IJMatrixGetObject(ij, reinterpret_cast<void**>(&parcsr));
-  }
-  ~HypreMatrix() { HYPRE_IJMatrixDestroy(ij); }
-  HypreMatrix(const HypreMatrix&) = delete;
-  HypreMatrix& operator=(const HypreMatrix&) = delete;
-};
-
-struct HypreVector {
-  HYPRE_IJVector ij = nullptr;
-  HYPRE_ParVector par = nullptr;
-  explicit HypreVector(std::size_t m) {
-    HYPRE_IJVectorCreate(MPI_COMM_WORLD, 0, static_cast<HYPRE_BigInt>(m) - 1, &ij);
-    HYPRE_IJVectorSetObjectType(ij, HYPRE_PARCSR);
-    HYPRE_IJVectorInitialize(ij);
-    HYPRE_IJVectorAssemble(ij);
-    HYPRE_IJVectorGetObject(ij, reinterpret_cast<void**>(&par));
-    HYPRE_ParVectorSetConstantValues(par, 0.0);
-  }
-  ~HypreVector() { HYPRE_IJVectorDestroy(ij); }
-  HypreVector(const HypreVector&) = delete;
-  HypreVector& operator=(const HypreVector&) = delete;
-  // The local values (one rank: all of them), to copy in and out without hypre's IJ calls.
-  double* data() {
-    return hypre_VectorData(hypre_ParVectorLocalVector(reinterpret_cast<hypre_ParVector*>(par)));
-  }
-};
-
-// One BoomerAMG configuration. Every one is a V(1,1)-cycle with forward l1-Gauss-Seidel down and
-// backward up (a symmetric cycle, as CG needs) and Gaussian elimination on the coarsest grid.
+// One BoomerAMG configuration (solver/boomeramg.hpp says what every one shares).
 struct AmgSettings {
   std::string name;
   int nodal = 0;          // 0: unknown-based coarsening; 4: nodal (row-sum norm of 3 × 3 blocks)
@@ -233,28 +167,6 @@ std::vector<AmgSettings> all_settings() {
       {"nodal-hmis-agg1", 4, 10, 0.5, 1, 4, false},
       {"nodal-hmis-agg1-rbm", 4, 10, 0.5, 1, 4, true},
   };
-}
-
-struct AmgLevelStats {
-  int levels = 0;
-  double operator_complexity = 0, grid_complexity = 0;
-};
-
-AmgLevelStats level_stats(HYPRE_Solver amg) {
-  auto* data = reinterpret_cast<hypre_ParAMGData*>(amg);
-  AmgLevelStats s;
-  s.levels = hypre_ParAMGDataNumLevels(data);
-  hypre_ParCSRMatrix** A = hypre_ParAMGDataAArray(data);
-  double nnz0 = 0, rows0 = 0;
-  for (int l = 0; l < s.levels; ++l) {
-    const double nnz = double(hypre_CSRMatrixNumNonzeros(hypre_ParCSRMatrixDiag(A[l]))) +
-                       double(hypre_CSRMatrixNumNonzeros(hypre_ParCSRMatrixOffd(A[l])));
-    const double rows = double(hypre_ParCSRMatrixGlobalNumRows(A[l]));
-    if (l == 0) nnz0 = nnz, rows0 = rows;
-    s.operator_complexity += nnz / nnz0;
-    s.grid_complexity += rows / rows0;
-  }
-  return s;
 }
 
 std::vector<std::string> split(const std::string& s) {
@@ -370,19 +282,22 @@ json bench_size(int n, double max_factor_gb, double max_factor_gflop,
       solver::assemble_stiffness(view, nullptr, nullptr, constrained.data(), K_local);
       K_pre = &K_local;
     }
-    const double heap_matrix_before = heap_bytes();
-    HypreMatrix A(*K_pre);
-    const double hypre_matrix_bytes = heap_bytes() - heap_matrix_before;
-    HypreVector hb(m), hx(m);
-
     for (const auto& s : settings) {
+      // A fresh matrix per setting, so the heap difference of each set-up is its own.
+      const double heap_matrix_before = heap_bytes();
+      solver::BoomerAmg amg;
+      amg.set_matrix(*K_pre);
+      const double hypre_matrix_bytes = heap_bytes() - heap_matrix_before;
       std::fprintf(stderr, "  %s AMG %s ...\n", stencil_name(stencil), s.name.c_str());
-      std::vector<std::unique_ptr<HypreVector>> modes;
-      std::vector<HYPRE_ParVector> mode_vectors;
+      solver::BoomerAmgOptions options;
+      options.nodal = s.nodal;
+      options.coarsen_type = s.coarsen_type;
+      options.strong_threshold = s.strong_threshold;
+      options.aggressive_levels = s.aggressive_levels;
+      options.interp_max_elements = s.interp_max_elements;
       if (s.rigid_body_modes)
         for (int mode = 0; mode < 6; ++mode) {
-          modes.push_back(std::make_unique<HypreVector>(m));
-          double* v = modes.back()->data();
+          std::vector<double> v(m);
           for (std::size_t i = 0; i < np; ++i) {
             const double* x = &model.particles.position[3 * i];
             const double dx = x[0] - centre[0], dy = x[1] - centre[1], dz = x[2] - centre[2];
@@ -393,47 +308,17 @@ json bench_size(int n, double max_factor_gb, double max_factor_gflop,
             if (mode == 5) w[0] = -dy, w[1] = dx;  // about z
             for (int d = 0; d < 3; ++d) v[3 * i + d] = constrained[3 * i + d] ? 0.0 : w[d];
           }
-          mode_vectors.push_back(modes.back()->par);
+          options.interpolation_vectors.push_back(std::move(v));
         }
       const double heap_before = heap_bytes();
-      HYPRE_Solver amg;
-      HYPRE_BoomerAMGCreate(&amg);
-      HYPRE_BoomerAMGSetPrintLevel(amg, 0);
-      HYPRE_BoomerAMGSetNumFunctions(amg, 3);  // x, y, z interleaved: DOF k is function k % 3
-      HYPRE_BoomerAMGSetNodal(amg, s.nodal);
-      HYPRE_BoomerAMGSetCoarsenType(amg, s.coarsen_type);
-      HYPRE_BoomerAMGSetInterpType(amg, 6);  // extended+i
-      HYPRE_BoomerAMGSetPMaxElmts(amg, s.interp_max_elements);
-      HYPRE_BoomerAMGSetStrongThreshold(amg, s.strong_threshold);
-      HYPRE_BoomerAMGSetAggNumLevels(amg, s.aggressive_levels);
-      HYPRE_BoomerAMGSetAggInterpType(amg, 4);       // multipass on the aggressive levels
-      HYPRE_BoomerAMGSetCycleRelaxType(amg, 13, 1);  // l1-GS forward on the way down
-      HYPRE_BoomerAMGSetCycleRelaxType(amg, 14, 2);  // backward on the way up: symmetric
-      HYPRE_BoomerAMGSetCycleRelaxType(amg, 9, 3);   // Gaussian elimination on the coarsest
-      HYPRE_BoomerAMGSetNumSweeps(amg, 1);
-      HYPRE_BoomerAMGSetMaxIter(amg, 1);  // one V-cycle per application, no residual norms
-      HYPRE_BoomerAMGSetTol(amg, 0.0);
-      if (s.rigid_body_modes) {
-        HYPRE_BoomerAMGSetInterpVectors(amg, 6, mode_vectors.data());
-        HYPRE_BoomerAMGSetInterpVecVariant(amg, 2);
-        HYPRE_BoomerAMGSetInterpVecQMax(amg, 4);
-      }
-      t0 = now();
-      const HYPRE_Int setup_error = HYPRE_BoomerAMGSetup(amg, A.parcsr, hb.par, hx.par);
-      const double t_setup = now() - t0;
+      const int setup_error = amg.setup(options);
       const double amg_bytes = heap_bytes() - heap_before;
-      const auto stats = level_stats(amg);
-      Apply vcycle = [&](const double* r, double* z) {
-        std::memcpy(hb.data(), r, m * sizeof(double));
-        HYPRE_ParVectorSetConstantValues(hx.par, 0.0);
-        HYPRE_BoomerAMGSolve(amg, A.parcsr, hb.par, hx.par);
-        std::memcpy(z, hx.data(), m * sizeof(double));
-      };
+      const auto stats = amg.stats();
+      const double t_setup = stats.setup_seconds;
+      Apply vcycle = [&](const double* r, double* z) { amg.apply(r, z); };
       std::vector<double> z(m);
       const double t_vcycle = time_per_call([&] { vcycle(b.data(), z.data()); }, 3, 1.0);
       const auto cg = pcg(K_full, vcycle, b, rel_tol, max_iterations);
-      HYPRE_BoomerAMGDestroy(amg);
-      HYPRE_ClearAllErrors();
       cases.push_back({{"preconditioner", "boomeramg"},
                        {"settings", s.name},
                        {"nodal", s.nodal},
@@ -444,7 +329,7 @@ json bench_size(int n, double max_factor_gb, double max_factor_gflop,
                        {"rigid_body_modes", s.rigid_body_modes},
                        {"setup_error", setup_error},
                        {"hypre_matrix_MB", hypre_matrix_bytes / 1e6},
-                       {"matrix_nnz", A.nonzeros},
+                       {"matrix_nnz", stats.matrix_nonzeros},
                        {"setup_s", t_setup},
                        {"memory_MB", amg_bytes / 1e6},
                        {"levels", stats.levels},
@@ -572,8 +457,7 @@ int main(int argc, char** argv) {
   // One thread for every kernel (forces, products, AMG, CHOLMOD's BLAS): the ratios are what
   // matter, and a shared 2-core machine gives no stable two-thread times.
   omp_set_num_threads(1);
-  MPI_Init(&argc, &argv);
-  HYPRE_Init();
+  solver::HypreRuntime hypre_runtime(&argc, &argv);
 
   json results = json::array();
   for (int n : sizes) {
@@ -605,7 +489,5 @@ int main(int argc, char** argv) {
     std::ofstream(json_path) << doc.dump(1) << "\n";
   }
 
-  HYPRE_Finalize();
-  MPI_Finalize();
   return 0;
 }

@@ -3,7 +3,7 @@ include(doctest)
 
 # One test executable per concern: tests/<concern>/test_*.cpp.
 add_library(lpm_test_main OBJECT test_main.cpp)
-target_link_libraries(lpm_test_main PRIVATE doctest::doctest)
+target_link_libraries(lpm_test_main PRIVATE doctest::doctest lpm lpm_warnings)
 
 file(GLOB LPM_TEST_CONCERNS LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(concern IN LISTS LPM_TEST_CONCERNS)
@@ -24,7 +24,11 @@ endforeach()
 
 # The failure suite with each explicitly chosen method (its scenes use the default, auto, in the
 # runs above): long, not in CI (tools/test-long runs them).
-foreach(method adr newton-pcg newton-factor)
+set(LPM_LONG_TEST_METHODS adr newton-pcg newton-factor)
+if(LPM_WITH_HYPRE)
+  list(APPEND LPM_LONG_TEST_METHODS newton-amg)
+endif()
+foreach(method IN LISTS LPM_LONG_TEST_METHODS)
   add_test(NAME failure-with-${method} COMMAND test_failure)
   set_tests_properties(failure-with-${method} PROPERTIES ENVIRONMENT "LPM_TEST_SOLVER=${method}"
                        LABELS "long" TIMEOUT 3600)

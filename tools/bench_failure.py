@@ -9,8 +9,15 @@ Reports per run: wall time to the first break, to the peak and to the end, rows,
 (GNU time), and whether the run finished. Runs that hit the cap are marked and their per-row cost
 is what the extrapolation uses. Measures only; never a pass/fail test.
 
+--together runs the methods of one size at the same time (one process each: a side-by-side
+ratio on a shared machine); --trace sets LPM_DEBUG_NEWTON and adds per-relaxation Newton steps and
+per-step CG iterations of the Newton methods (docs/solvers.md, diagnostics). --config FILE runs
+that scene instead of the family member (its failure, loading and solver blocks are kept; the
+method and the output directory are replaced).
+
 Usage: tools/bench_failure.py [--sizes 1,2,3] [--methods adr,newton-factor] [--cap SECONDS]
                               [--threads 2] [--out bench/results/failure_family.json] [--plot PNG]
+                              [--together] [--trace] [--config FILE]
 """
 import argparse
 import csv
@@ -56,28 +63,68 @@ def scene(n, method, out_dir):
     }
 
 
-def run_one(binary, n, method, cap, threads, work):
+def start_one(binary, n, method, threads, work, trace, config):
     out_dir = os.path.join(work, f"n{n}_{method}")
     cfg = out_dir + ".json"
+    if config:
+        with open(config) as f:
+            sc = json.load(f)
+        sc.setdefault("solver", {})["method"] = method
+        sc.setdefault("output", {})["directory"] = out_dir
+    else:
+        sc = scene(n, method, out_dir)
     with open(cfg, "w") as f:
-        json.dump(scene(n, method, out_dir), f)
+        json.dump(sc, f)
     env = dict(os.environ, OMP_WAIT_POLICY="passive")
+    if trace:
+        env["LPM_DEBUG_NEWTON"] = "1"
     cmd = ["/usr/bin/time", "-v", binary, "--config", cfg, "--threads", str(threads), "--quiet"]
-    start = time.time()
     # At the cap the run is interrupted (SIGINT), as a user would stop it: the engine then writes
     # its history and a checkpoint of the last completed increment, so the per-row costs of the
     # increments done are kept.
     # A session of its own, so that the interrupt reaches the engine (GNU time ignores SIGINT).
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    # stderr to a file: a Newton trace can be long.
+    err_path = out_dir + ".stderr"
+    err_file = open(err_path, "w")
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err_file, text=True, env=env,
                          start_new_session=True)
+    return {"p": p, "start": time.time(), "out_dir": out_dir, "err_path": err_path,
+            "err_file": err_file, "n": n, "method": method}
+
+
+def newton_trace(err):
+    """Newton steps per relaxation and CG iterations per Newton step from LPM_DEBUG_NEWTON."""
+    steps, cg = [], []
+    for line in err.splitlines():
+        m = re.match(r"\[newton (\d+)\] (residual|cg) ([0-9.e+-]+)", line)
+        if not m:
+            continue
+        if m.group(2) == "residual":
+            k = int(m.group(1))
+            if k == 0:
+                steps.append(0)
+            elif steps:
+                steps[-1] = k
+        else:
+            cg.append(int(m.group(3)))
+    return steps, cg
+
+
+def finish_one(run, cap, trace):
+    p = run["p"]
+    remaining = cap - (time.time() - run["start"])
     try:
-        _, err = p.communicate(timeout=cap)
+        p.wait(timeout=max(remaining, 0.1))
         finished = p.returncode == 0
     except subprocess.TimeoutExpired:
         os.killpg(p.pid, signal.SIGINT)
-        _, err = p.communicate()
+        p.wait()
         finished = False
-    wall = time.time() - start
+    wall = time.time() - run["start"]
+    run["err_file"].close()
+    with open(run["err_path"]) as f:
+        err = f.read()
+    n, method, out_dir = run["n"], run["method"], run["out_dir"]
     m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", err)
     rss = int(m.group(1)) * 1024 if m else None
     rows = []
@@ -87,8 +134,24 @@ def run_one(binary, n, method, cap, threads, work):
             rows = list(csv.DictReader(f))
     res = {"n": n, "method": method, "finished": finished, "wall_s": wall, "peak_rss_bytes": rss,
            "rows": len(rows)}
+    if trace and method.startswith("newton"):
+        steps, cg = newton_trace(err)
+        if steps:
+            res["newton_steps_per_relaxation_median"] = statistics.median(steps)
+            res["newton_steps_per_relaxation_p90"] = sorted(steps)[int(0.9 * (len(steps) - 1))]
+            res["relaxations_traced"] = len(steps)
+        if cg:
+            res["cg_iterations_per_newton_step_median"] = statistics.median(cg)
+            res["cg_iterations_per_newton_step_p90"] = sorted(cg)[int(0.9 * (len(cg) - 1))]
+            res["cg_iterations_total"] = sum(cg)
+    m = re.search(r"BoomerAMG of .*", err)
+    if m:
+        res["amg_note"] = m.group(0)
+    m = re.search(r"sparse factor of .*", err)
+    if m:
+        res["factor_note"] = m.group(0)
     if not rows:
-        return res
+        return res, rows
     load = [abs(float(r["right_fx"])) for r in rows]
     t = [float(r["wall_seconds"]) for r in rows]
     its = [int(r["iterations"]) for r in rows]
@@ -109,7 +172,30 @@ def run_one(binary, n, method, cap, threads, work):
     if os.path.exists(summ):
         with open(summ) as f:
             res["particles"] = json.load(f).get("particles")
-    return res
+    return res, rows
+
+
+def same_path(a, rows_a, b, rows_b):
+    """How far two runs of one scene follow the same rows (loads, broken bonds, times)."""
+    k = min(len(rows_a), len(rows_b))
+    if k == 0:
+        return None
+    fa = [abs(float(r["right_fx"])) for r in rows_a[:k]]
+    fb = [abs(float(r["right_fx"])) for r in rows_b[:k]]
+    ba = [int(r["broken_bonds"]) for r in rows_a[:k]]
+    bb = [int(r["broken_bonds"]) for r in rows_b[:k]]
+    equal = next((i for i in range(k) if ba[i] != bb[i]), k)
+    rel = [abs(x - y) / max(abs(x), 1e-300) for x, y in zip(fa[:equal], fb[:equal])]
+    return {"methods": [a, b], "rows_compared": k, "rows_with_equal_broken_bond_count": equal,
+            "max_relative_load_difference_while_equal": max(rel) if rel else None,
+            f"{a}_time_to_row_{k}_s": float(rows_a[k - 1]["wall_seconds"]),
+            f"{b}_time_to_row_{k}_s": float(rows_b[k - 1]["wall_seconds"]),
+            f"{a}_iterations_to_row_{k}": sum(int(r["iterations"]) for r in rows_a[:k]),
+            f"{b}_iterations_to_row_{k}": sum(int(r["iterations"]) for r in rows_b[:k])}
+
+
+def run_one(binary, n, method, cap, threads, work, trace=False, config=None):
+    return finish_one(start_one(binary, n, method, threads, work, trace, config), cap, trace)
 
 
 def main():
@@ -122,28 +208,54 @@ def main():
     ap.add_argument("--work", default="/tmp/lpm_bench_failure")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench/results/failure_family.json"))
     ap.add_argument("--plot", default=os.path.join(ROOT, "docs/img/bench_failure_time.png"))
+    ap.add_argument("--together", action="store_true")
+    ap.add_argument("--trace", action="store_true")
+    ap.add_argument("--config", default=None)
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     results = []
     if os.path.exists(a.out):
         with open(a.out) as f:
             results = json.load(f).get("runs", [])
+    comparisons = []
+
+    def save():
+        os.makedirs(os.path.dirname(a.out), exist_ok=True)
+        with open(a.out + ".tmp", "w") as f:
+            doc = {"machine": os.uname().nodename, "threads": a.threads, "cap_s": a.cap,
+                   "runs": results}
+            if comparisons:
+                doc["same_path"] = comparisons
+            json.dump(doc, f, indent=1)
+        os.replace(a.out + ".tmp", a.out)
+
     for n in [int(s) for s in a.sizes.split(",")]:
-        for method in a.methods.split(","):
-            r = run_one(a.binary, n, method, a.cap, a.threads, a.work)
+        methods = a.methods.split(",")
+        if a.together:
+            started = [start_one(a.binary, n, m, a.threads, a.work, a.trace, a.config)
+                       for m in methods]
+            done = [finish_one(r, a.cap, a.trace) for r in started]
+        else:
+            done = [run_one(a.binary, n, m, a.cap, a.threads, a.work, a.trace, a.config)
+                    for m in methods]
+        for (r, _), method in zip(done, methods):
             print(json.dumps(r), flush=True)
             results = [x for x in results if not (x["n"] == n and x["method"] == method)] + [r]
-            os.makedirs(os.path.dirname(a.out), exist_ok=True)
-            with open(a.out + ".tmp", "w") as f:
-                json.dump({"machine": os.uname().nodename, "threads": a.threads, "cap_s": a.cap,
-                           "runs": results}, f, indent=1)
-            os.replace(a.out + ".tmp", a.out)
+        for i in range(len(done)):
+            for j in range(i + 1, len(done)):
+                c = same_path(methods[i], done[i][1], methods[j], done[j][1])
+                if c:
+                    c["n"] = n
+                    comparisons.append(c)
+                    print(json.dumps(c), flush=True)
+        save()
     if a.plot:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(6, 4.2))
-        for method, mk in (("adr", "o"), ("newton-pcg", "^"), ("newton-factor", "s")):
+        for method, mk in (("adr", "o"), ("newton-pcg", "^"), ("newton-factor", "s"),
+                           ("newton-amg", "D")):
             pts = sorted((r["particles"], r) for r in results
                          if r["method"] == method and r.get("particles"))
             if not pts:

@@ -1,6 +1,7 @@
 // lpm-dr: the command-line front end (docs/cli.md "Command line"). Everything else lives in the
 // library (app/run.hpp runs a scene with its outputs); this file parses flags into a request,
-// maps errors to exit codes and forwards signals.
+// maps errors to exit codes, forwards signals and holds MPI and hypre for newton-amg
+// (solver/hypre_runtime.hpp; nothing in a build without hypre).
 #include <omp.h>
 
 #include <atomic>
@@ -11,6 +12,7 @@
 
 #include "lpm/app/run.hpp"
 #include "lpm/core/error.hpp"
+#include "lpm/solver/hypre_runtime.hpp"
 
 namespace {
 
@@ -90,6 +92,7 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
+    lpm::solver::HypreRuntime hypre_runtime(&argc, &argv);
     return run(argc, argv);
   } catch (const lpm::InputError& e) {
     std::cerr << "lpm-dr: error: " << e.what() << std::endl;

@@ -6,12 +6,14 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
 #include "lpm/core/error.hpp"
 #include "lpm/core/memory.hpp"
 #include "lpm/core/reduce.hpp"
+#include "lpm/solver/boomeramg.hpp"
 
 namespace lpm::app {
 
@@ -29,44 +31,72 @@ std::string format_seconds(double s) {
 }
 }  // namespace
 
+namespace {
+solver::Stencil factor_stencil(const Model& model) {
+  return model.scene.solver.factor_stencil == config::FactorStencil::local
+             ? solver::Stencil::local
+             : solver::Stencil::tangent;
+}
+// The factor's memory limit (solver::FactorSettings::memory_limit_bytes = 0): half the available
+// memory, or none when that cannot be read.
+double factor_memory_limit() {
+  const double available = static_cast<double>(core::available_memory_bytes());
+  return available > 0 ? 0.5 * available : std::numeric_limits<double>::infinity();
+}
+// The factor's exact size from its symbolic analysis (the ordering runs; no numeric work).
+solver::FactorEstimate factor_estimate(const Model& model) {
+  solver::SparseCholesky factor;
+  return factor.analyze(solver::stiffness_pattern(model.view(), factor_stencil(model)));
+}
+}  // namespace
+
 std::string describe_solver(const Model& model) {
   const auto& s = model.scene.solver;
-  const auto method = resolve_solver_method(s.method);
+  solver::require_method_built(s.method);
+  const bool automatic = s.method == config::SolverMethod::automatic;
+  const auto method = resolve_solver_method(s.method, model);
   std::ostringstream out;
   out << "solver: " << config::solver_method_name(s.method);
-  if (method != config::SolverMethod::newton_factor) {
-    out << (s.method == config::SolverMethod::automatic
-                ? " -> adr (this build has no sparse factor)"
-                : "")
-        << "\n";
+  if (automatic) out << " -> " << config::solver_method_name(method);
+  if (method == config::SolverMethod::newton_amg) {
+    out << ": BoomerAMG V-cycle of the "
+        << (factor_stencil(model) == solver::Stencil::local ? "local" : "tangent")
+        << "-stencil stiffness";
+    if (automatic && solver::sparse_factor_available())
+      out << " (the sparse factor would not fit in half the available memory)";
+    out << "\n";
     return out.str();
   }
-  const auto stencil = s.factor_stencil == config::FactorStencil::local ? solver::Stencil::local
-                                                                        : solver::Stencil::tangent;
-  solver::SparseCholesky factor;
-  const auto est = factor.analyze(solver::stiffness_pattern(model.view(), stencil));
-  const double available = static_cast<double>(core::available_memory_bytes());
-  const double limit = available > 0 ? 0.5 * available : 0;
-  const bool fits = limit == 0 || est.factor_bytes <= limit;
+  if (method != config::SolverMethod::newton_factor) {
+    out << (automatic ? " (this build has neither a sparse factor nor hypre)" : "") << "\n";
+    return out.str();
+  }
+  const auto est = factor_estimate(model);
+  const double limit = factor_memory_limit();
   out.precision(3);
-  out << (s.method == config::SolverMethod::automatic ? " -> newton-factor" : "") << ": factor of "
-      << est.dofs << " DOFs (" << est.ordering << " ordering) " << est.factor_bytes / 1e6
-      << " MB = "
+  out << ": factor of " << est.dofs << " DOFs (" << est.ordering << " ordering) "
+      << est.factor_bytes / 1e6 << " MB = "
       << est.factor_bytes / std::max(1.0, static_cast<double>(model.particles.size())) / 1e3
       << " kB per particle, " << est.flops / 1e9 << " GFlop per factorisation";
-  if (!fits)
+  if (est.factor_bytes > limit)
     out << "; exceeds the limit of " << limit / 1e6 << " MB (half the available memory): the run "
         << "will use adr";
   out << "\n";
   return out.str();
 }
 
-config::SolverMethod resolve_solver_method(config::SolverMethod method) {
-  // The factor method refuses itself (and ADR runs) when the factor would not fit in half the
-  // available memory; without a sparse factor in the build, `auto` is ADR from the start.
-  if (method != config::SolverMethod::automatic) return method;
-  return solver::sparse_factor_available() ? config::SolverMethod::newton_factor
-                                           : config::SolverMethod::adr;
+config::SolverMethod resolve_solver_method(config::SolverMethod method, const Model& model) {
+  // docs/solvers.md, "Choosing a method": the factor when it fits in half the available memory,
+  // else BoomerAMG, else ADR. Without hypre the factor method is chosen even when it will not fit:
+  // it then refuses itself and ADR runs, which is the rule's last resort anyway (and costs no
+  // symbolic analysis here).
+  using config::SolverMethod;
+  if (method != SolverMethod::automatic) return method;
+  const bool amg = solver::boomeramg_available();
+  if (!solver::sparse_factor_available()) return amg ? SolverMethod::newton_amg : SolverMethod::adr;
+  if (!amg) return SolverMethod::newton_factor;
+  return factor_estimate(model).factor_bytes <= factor_memory_limit() ? SolverMethod::newton_factor
+                                                                      : SolverMethod::newton_amg;
 }
 
 void copy_run_state(const RunState& from, RunState& to, bool arrays) {
@@ -91,8 +121,8 @@ void copy_run_state(const RunState& from, RunState& to, bool arrays) {
 Simulation::Simulation(Model& model, RunOptions options)
     : model_(model),
       options_(std::move(options)),
-      solver_(solver::make_solver(resolve_solver_method(model.scene.solver.method), model.view(),
-                                  model.boundary)),
+      solver_(solver::make_solver(resolve_solver_method(model.scene.solver.method, model),
+                                  model.view(), model.boundary)),
       breaker_(model.scene.failure.enabled ? model.bonds.num_bond_ends() : 0) {
   const std::size_t dofs = 3 * model.particles.size();
   state_.displacement.assign(dofs, 0.0);

@@ -88,34 +88,10 @@ bool FactorPreconditioner::build_factor(Equilibrium& equilibrium, const std::vec
     note(msg.str());
     constrained_.assign(3 * n, 0);
   }
-  for (std::size_t k = 0; k < 3 * n; ++k) constrained_[k] = !equilibrium.is_free(k);
-  // Intact lattice: the material stiffness at the reference geometry (it depends on nothing that
-  // changes, so one factor serves every elastic step). Once bonds have broken: the tangent of the
-  // current state with the geometric term of tensile bonds — after cracking, the tension of intact
-  // fibres is what holds cracked plies together (no material stiffness across a crack, a string's
-  // F/l), and without it CG needs hundreds of iterations (docs/solvers.md).
-  bool damaged = false;
-  for (std::size_t b = 0; b < view.row_begin[n] && !damaged; ++b)
-    damaged = view.state[b] != bonds::kIntact;
-  damaged_ = damaged;
-  if (damaged) {
-    auto& shell_sums = equilibrium.shell_sums();
-    forces::compute_shell_sums(view, u.data(), shell_sums.data());
-    assemble_stiffness(view, u.data(), shell_sums.data(), constrained_.data(), factor_matrix_,
-                       GeometricTerm::tension_only);
-  } else {
-    assemble_stiffness(view, nullptr, nullptr, constrained_.data(), factor_matrix_);
-  }
-  // A small shift keeps the factor defined when broken bonds leave mechanisms that the fragment
-  // search does not freeze (e.g. fibre chains of a cracked 90° ply held by normal bonds only:
-  // sliding is resisted only at second order). It depends on the constants only (reproducible).
-  const double shift = settings.factor.shift * equilibrium.max_spring_constant();
-  for (std::size_t i = 0; i < n; ++i) {
-    double* block = &factor_matrix_.value[9 * static_cast<std::size_t>(factor_matrix_.find(
-                                                  i, static_cast<std::int32_t>(i)))];
-    for (int r = 0; r < 3; ++r)
-      if (!constrained_[3 * i + r]) block[4 * r] += shift;
-  }
+  // The matrix at the current bond states (preconditioner.hpp): the reference-geometry material
+  // stiffness while intact, the tension-only tangent at u once bonds have broken.
+  damaged_ = assemble_preconditioner_matrix(equilibrium, u, settings.factor.shift, constrained_,
+                                            factor_matrix_);
   // A long factorisation says so before it starts (CHOLMOD reports no progress of its own): the
   // time from the flop count at the rate of the last one (16 GFlop/s, one BLAS thread, before).
   const double rate = factor_->factorizations() > 0 && factor_->last_factor_seconds() > 0

@@ -251,6 +251,7 @@ bool NewtonSolver::relax_newton(std::vector<double>& u, double load_factor,
 #pragma omp parallel for schedule(static) if (m > 3 * core::kParallelMinParticles)
       for (std::ptrdiff_t k = 0; k < m; ++k) p[k] = z[k] + beta * p[k];
     }
+    if (trace) std::fprintf(stderr, "[newton %d] cg %d\n", newton, cg);
     if (restart) continue;
     // Many CG iterations with a factor of an earlier state (bonds broken since, or a damaged
     // lattice that has moved): refactor before the next step.

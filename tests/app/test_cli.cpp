@@ -135,6 +135,32 @@ TEST_CASE("bad input exits with code 2 and a message") {
   fs::remove_all(dir);
 }
 
+TEST_CASE("newton-amg: exit 2 naming solver.method in a build without hypre, a run with it") {
+  const auto dir = scratch("amg");
+  std::string scene = kCoupon;
+  scene.replace(scene.find(R"("loading")"), 9, R"("solver": {"method": "newton-amg"}, "loading")");
+  std::ofstream(dir / "amg.json") << scene;
+  for (const char* mode : {"--validate", "--quiet"}) {
+    CAPTURE(mode);
+    const auto r = run("--config " + (dir / "amg.json").string() + " " + mode + " --output " +
+                           (dir / "out").string(),
+                       dir);
+    INFO(r.err);
+#ifdef LPM_HAVE_HYPRE
+    CHECK(r.exit_code == 0);
+    if (std::string(mode) == "--validate")
+      CHECK(r.out.find("solver: newton-amg") != std::string::npos);
+#else
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("solver.method") != std::string::npos);
+    CHECK(r.err.find("newton-amg") != std::string::npos);
+    CHECK(r.err.find("-DLPM_WITH_HYPRE=ON") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "out" / "history.csv"));
+#endif
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("relaxation that cannot converge in max_iterations exits 1 with a message") {
   const auto dir = scratch("maxit");
   std::string scene = kCoupon;

@@ -216,7 +216,10 @@ void check_same_snapshots(const fs::path& ref, const fs::path& resumed, int incr
 
 /// SIGTERM a run once bonds have broken, resume it, compare with an uninterrupted run.
 void sigterm_and_resume(int threads, const std::string& solver = "") {
-  const auto dir = scratch("sigterm" + std::to_string(threads) + (solver.empty() ? "" : "f"));
+  const auto dir = scratch("sigterm" + std::to_string(threads) +
+                           (solver.empty()                                   ? ""
+                            : solver.find("newton-amg") != std::string::npos ? "a"
+                                                                             : "f"));
   const auto config = dir / "coupon.json";
   write(config, notched_coupon(solver));
   const std::string t = std::to_string(threads);
@@ -354,6 +357,16 @@ TEST_CASE(
   // kept from earlier steps or computed after the restart (solver/newton.cpp).
   sigterm_and_resume(2, R"( "solver": {"method": "newton-factor"},)");
 }
+
+#ifdef LPM_HAVE_HYPRE
+TEST_CASE(
+    "restart: newton-amg (a BoomerAMG hierarchy kept across rows), SIGTERM mid-run, --restart ends "
+    "bitwise identical") {
+  // As for the factor: the hierarchy in use at the start of a step is that of the step's bond
+  // states (solver/amg_preconditioner.hpp), kept or set up after the restart.
+  sigterm_and_resume(2, R"( "solver": {"method": "newton-amg"},)");
+}
+#endif
 
 TEST_CASE(
     "restart: from the checkpoint kept after increment 4, with output and iteration-limit edits, "

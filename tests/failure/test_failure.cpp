@@ -426,15 +426,20 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "one equilibrium whichever solver: ADR, Newton-PCG and Newton-factor give the same first break "
-    "and peak on a notched cross-ply with scatter") {
+    "one equilibrium whichever solver: ADR, Newton-PCG, Newton-factor (and Newton-AMG when built) "
+    "give the same first break and peak on a notched cross-ply with scatter") {
   // Edge-notched [0/90]s coupon 1.5 × 0.75 × 1 mm, R = 0.0625 (2 layers per ply, 2 304
   // particles), 2 % strength scatter: the breaking sequence depends on which bond is most critical
   // at each converged state, so the methods must agree on the equilibria, not only on the elastic
   // response. Targets (the failure-at-scale issue): first-break load within 0.2 %, peak within
   // 0.5 %.
   std::vector<double> first, peak;
-  for (const char* method : {"adr", "newton-pcg", "newton-factor"}) {
+  std::vector<std::int64_t> broken;
+  std::vector<std::string> methods = {"adr", "newton-pcg", "newton-factor"};
+#ifdef LPM_HAVE_HYPRE
+  methods.push_back("newton-amg");
+#endif
+  for (const auto& method : methods) {
     auto scene =
         coupon(0.0625, 1.5, 0.75, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.02, 20);
     scene["specimen"]["cutouts"] = {
@@ -442,17 +447,17 @@ TEST_CASE(
     scene["failure"]["scatter"] = 0.02;
     scene["failure"]["stop_at_load_fraction"] = 0.8;
     scene["solver"]["method"] = method;
-    const auto r = run(scene, std::string("methods_") + method);
+    const auto r = run(scene, "methods_" + method);
     const auto row = first_break_row(r);
     REQUIRE(row > 0);
     REQUIRE(row < r.history.size());
     first.push_back(fx(r, row - 1));
     peak.push_back(peak_force(r));
-    MESSAGE(std::string(method) << ": load at the first break " << first.back() << ", peak "
-                                << peak.back() << ", " << r.history.size() << " rows, "
-                                << r.summary.broken_bonds << " bonds, "
-                                << r.summary.total_iterations << " iterations, "
-                                << r.summary.wall_seconds << " s");
+    broken.push_back(r.summary.broken_bonds);
+    MESSAGE(method << ": load at the first break " << first.back() << ", peak " << peak.back()
+                   << ", " << r.history.size() << " rows, " << r.summary.broken_bonds << " bonds, "
+                   << r.summary.total_iterations << " iterations, " << r.summary.wall_seconds
+                   << " s");
     CHECK(r.symmetric_every_row);
     CHECK(r.finite_every_row);
   }
@@ -460,5 +465,12 @@ TEST_CASE(
     CAPTURE(m);
     CHECK(std::abs(first[m] / first[0] - 1) < 0.002);
     CHECK(std::abs(peak[m] / peak[0] - 1) < 0.005);
+  }
+  // The two factor-class preconditioners of one matrix (the CHOLMOD factor and BoomerAMG): the
+  // same breaking sequence to the stop, within a few bonds (the breaking order depends on the
+  // last digits of near-ties).
+  if (methods.size() > 3) {
+    CHECK(std::abs(peak[3] / peak[2] - 1) < 0.002);
+    CHECK(std::abs(double(broken[3]) / double(broken[2]) - 1) < 0.05);
   }
 }

@@ -240,14 +240,16 @@ TEST_CASE(
     REQUIRE(static_cast<std::ptrdiff_t>(m.particles.size()) > core::kParallelMinParticles);
     const std::size_t n = m.particles.size();
     const auto field = test::random_field(3 * n, 0.01, 9);
-    std::vector<std::vector<double>> forces, results;
+    std::vector<SolverMethod> methods = {SolverMethod::adr, SolverMethod::newton_pcg,
+                                         SolverMethod::newton_factor};
+    if (solver::method_built(SolverMethod::newton_amg)) methods.push_back(SolverMethod::newton_amg);
+    std::vector<std::vector<double>> forces, results;  // results[threads - 1][method]
     for (int threads : {1, 2}) {
       omp_set_num_threads(threads);
       std::vector<double> sums(forces::kShellSumStride * n), f(3 * n);
       forces::internal_forces(m.view(), field.data(), sums.data(), f.data());
       forces.push_back(f);
-      for (auto method :
-           {SolverMethod::adr, SolverMethod::newton_pcg, SolverMethod::newton_factor}) {
+      for (auto method : methods) {
         const auto relax = solver::make_solver(method, m.view(), m.boundary);
         std::vector<double> u(3 * n, 0.0);
         solver::RelaxationSettings settings;
@@ -261,12 +263,13 @@ TEST_CASE(
     }
     omp_set_num_threads(omp_get_num_procs());
     CHECK(forces[0] == forces[1]);
-    CHECK(std::memcmp(results[0].data(), results[3].data(), results[0].size() * sizeof(double)) ==
-          0);  // ADR
-    CHECK(std::memcmp(results[1].data(), results[4].data(), results[1].size() * sizeof(double)) ==
-          0);  // Newton-PCG
-    CHECK(std::memcmp(results[2].data(), results[5].data(), results[2].size() * sizeof(double)) ==
-          0);  // Newton with the factor preconditioner (its factorisation included)
+    // ADR, Newton-PCG, Newton with the factor preconditioner (its factorisation included), and
+    // with BoomerAMG (its assembly and set-up included) when built.
+    for (std::size_t k = 0; k < methods.size(); ++k) {
+      CAPTURE(config::solver_method_name(methods[k]));
+      CHECK(std::memcmp(results[k].data(), results[methods.size() + k].data(),
+                        results[k].size() * sizeof(double)) == 0);
+    }
   }
 }
 

@@ -10,6 +10,7 @@
 #include "../support/scenes.hpp"
 #include "lpm/app/simulation.hpp"
 #include "lpm/core/error.hpp"
+#include "lpm/solver/boomeramg.hpp"
 #include "lpm/solver/solver.hpp"
 
 using namespace lpm;
@@ -17,11 +18,13 @@ using config::SolverMethod;
 
 namespace {
 
-// Every method a solver can be made for: the table of config/solver_method.hpp but `auto`.
+// Every method a solver can be made for: the table of config/solver_method.hpp but `auto` and
+// the methods this build lacks (newton-amg without hypre).
 std::vector<SolverMethod> solver_methods() {
   std::vector<SolverMethod> methods;
   for (const auto& entry : config::kSolverMethods)
-    if (entry.method != SolverMethod::automatic) methods.push_back(entry.method);
+    if (entry.method != SolverMethod::automatic && solver::method_built(entry.method))
+      methods.push_back(entry.method);
   return methods;
 }
 const std::vector<SolverMethod> kMethods = solver_methods();
@@ -59,10 +62,32 @@ TEST_CASE("make_solver gives each method, and refuses auto (the run driver resol
   }
   CHECK_THROWS_AS(solver::make_solver(SolverMethod::automatic, model.view(), model.boundary),
                   std::invalid_argument);
-  const auto resolved = app::resolve_solver_method(SolverMethod::automatic);
-  CHECK(resolved ==
-        (solver::sparse_factor_available() ? SolverMethod::newton_factor : SolverMethod::adr));
-  for (const auto method : kMethods) CHECK(app::resolve_solver_method(method) == method);
+  // `auto`: the factor (it fits: 400 particles), else BoomerAMG, else ADR.
+  const auto resolved = app::resolve_solver_method(SolverMethod::automatic, model);
+  CHECK(resolved == (solver::sparse_factor_available() ? SolverMethod::newton_factor
+                     : solver::boomeramg_available()   ? SolverMethod::newton_amg
+                                                       : SolverMethod::adr));
+  for (const auto method : kMethods) CHECK(app::resolve_solver_method(method, model) == method);
+}
+
+TEST_CASE("newton-amg: made in a build with hypre, bad input naming solver.method without") {
+  const auto model = pulled_block();
+  CHECK(solver::method_built(SolverMethod::newton_amg) == solver::boomeramg_available());
+  if (solver::boomeramg_available()) {
+    const auto solver = solver::make_solver(SolverMethod::newton_amg, model.view(), model.boundary);
+    CHECK(solver->method() == SolverMethod::newton_amg);
+    return;
+  }
+  std::string message;
+  try {
+    solver::make_solver(SolverMethod::newton_amg, model.view(), model.boundary);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  CAPTURE(message);
+  CHECK(message.find("solver.method") != std::string::npos);
+  CHECK(message.find("\"newton-amg\"") != std::string::npos);
+  CHECK(message.find("-DLPM_WITH_HYPRE=ON") != std::string::npos);
 }
 
 TEST_CASE("every method reaches the same equilibrium through the interface") {

@@ -43,8 +43,10 @@ struct RunSummary {
 };
 
 /// The solver method a config value stands for: itself, or for `auto` newton_factor when the
-/// build has a sparse factor, else adr (docs/solvers.md). Never SolverMethod::automatic.
-config::SolverMethod resolve_solver_method(config::SolverMethod method);
+/// build has a sparse factor and the factor of `model`'s stiffness fits in half the available
+/// memory, else newton_amg when the build has hypre, else adr (docs/solvers.md, "Choosing a
+/// method"). Never SolverMethod::automatic.
+config::SolverMethod resolve_solver_method(config::SolverMethod method, const Model& model);
 
 /// For --validate: which method the run will use and, for the factor methods, the factor's exact
 /// size and cost from its symbolic analysis (the ordering runs; no numeric work), and whether it

@@ -13,9 +13,12 @@ namespace lpm::config {
 
 /// adr: adaptive dynamic relaxation. newton_pcg: Newton with Jacobi-preconditioned CG on the
 /// exact tangent, ADR as fallback. newton_factor: the same with CG preconditioned by a sparse
-/// Cholesky factor of the stiffness. automatic: newton_factor when the build has a sparse factor,
-/// else adr; the run driver resolves it (app::resolve_solver_method) before a solver is made.
-enum class SolverMethod { adr, newton_pcg, newton_factor, automatic };
+/// Cholesky factor of the stiffness. newton_amg: the same with CG preconditioned by one hypre
+/// BoomerAMG V-cycle of that stiffness (builds with hypre only). automatic: newton_factor when the
+/// build has a sparse factor and it fits in half the available memory, else newton_amg when the
+/// build has hypre, else adr; the run driver resolves it (app::resolve_solver_method) before a
+/// solver is made.
+enum class SolverMethod { adr, newton_pcg, newton_factor, newton_amg, automatic };
 
 struct SolverMethodName {
   SolverMethod method;
@@ -23,10 +26,11 @@ struct SolverMethodName {
 };
 
 /// Every method with its name, in the order the error message lists them.
-inline constexpr std::array<SolverMethodName, 4> kSolverMethods{{
+inline constexpr std::array<SolverMethodName, 5> kSolverMethods{{
     {SolverMethod::adr, "adr"},
     {SolverMethod::newton_pcg, "newton-pcg"},
     {SolverMethod::newton_factor, "newton-factor"},
+    {SolverMethod::newton_amg, "newton-amg"},
     {SolverMethod::automatic, "auto"},
 }};
 

@@ -1,7 +1,9 @@
 #pragma once
 // The preconditioner of the Newton methods' CG (solver/newton.hpp) as a small strategy: the
-// Gerschgorin diagonal (newton_pcg, here) or a sparse Cholesky factor of the assembled stiffness
-// (newton_factor, solver/factor_preconditioner.hpp). The only difference of the two methods.
+// Gerschgorin diagonal (newton_pcg, here), a sparse Cholesky factor of the assembled stiffness
+// (newton_factor, solver/factor_preconditioner.hpp) or a BoomerAMG V-cycle of it (newton_amg,
+// solver/amg_preconditioner.hpp). The only difference of the methods.
+#include <cstdint>
 #include <vector>
 
 #include "lpm/solver/equilibrium.hpp"
@@ -40,5 +42,17 @@ class DiagonalPreconditioner final : public Preconditioner {
   void apply(const Equilibrium& equilibrium, const std::vector<double>& r,
              std::vector<double>& z) override;
 };
+
+/// The matrix the assembled preconditioners (factor, AMG) stand for, at the current bond states,
+/// into `K` (its pattern from stiffness_pattern): while the lattice is intact, the material
+/// stiffness at the reference geometry (it depends on nothing that changes, so one matrix serves
+/// every elastic step); once bonds have broken, the tangent at `u` with the geometric term of
+/// tensile bonds only (the shell sums of `u` are recomputed into the equilibrium's). Constrained
+/// DOFs (prescribed or frozen: !Equilibrium::is_free) get identity rows, written to
+/// `constrained` (3 per particle); free diagonals get `shift` × the largest spring constant.
+/// Deterministic for any thread count (stiffness.hpp). Returns whether some bond is broken.
+bool assemble_preconditioner_matrix(Equilibrium& equilibrium, const std::vector<double>& u,
+                                    double shift, std::vector<std::uint8_t>& constrained,
+                                    BlockSparseMatrix& K);
 
 }  // namespace lpm::solver

@@ -25,6 +25,18 @@ struct FactorSettings {
   double shift = 1e-6;
 };
 
+/// Settings of the BoomerAMG preconditioner (newton_amg, solver/amg_preconditioner.hpp). Its
+/// matrix is the factor's (FactorSettings::stencil and ::shift apply to both).
+struct AmgSettings {
+  /// A CG solve that needs more than this many iterations while bonds have broken since the
+  /// set-up (or the lattice is damaged) triggers a new set-up before the next Newton step. Higher
+  /// than the factor's: one V-cycle is a weaker preconditioner than a factor, and CG needs ~40
+  /// iterations with a fresh hierarchy (docs/solvers.md, "newton-amg").
+  int refresh_iterations = 80;
+  /// Also set up anew before the first Newton step after any bond broke (the set-up is cheap).
+  bool rebuild_after_breaks = false;
+};
+
 struct RelaxationSettings {
   double tolerance = 1e-6;
   std::int64_t max_iterations = 200000;
@@ -45,6 +57,7 @@ struct RelaxationSettings {
   /// 8 converges (docs/solvers.md, "Late rows").
   int max_slow_newton_steps = 8;
   FactorSettings factor;
+  AmgSettings amg;
   /// Shortcut for states that need not be converged to `tolerance`: the first time the relative
   /// residual is below `early_exit_tolerance`, `early_exit` is asked (with the internal forces of
   /// that state) whether to stop there; if it says yes, relax() returns with `early_exit` set. The
@@ -65,8 +78,9 @@ struct RelaxationStats {
   /// Newton-PCG only: Newton stopped making progress (the residual did not halve in a step, or
   /// the step cap was reached) and ADR finished from the state Newton started from.
   bool newton_stalled = false;
-  /// newton_factor: numeric factorisations done during this relaxation, and whether the factor
-  /// could not be used (too big, not positive definite, no CHOLMOD), so that ADR ran.
+  /// newton_factor: numeric factorisations done during this relaxation (newton_amg: BoomerAMG
+  /// set-ups), and whether the factor could not be used (too big, not positive definite, no
+  /// CHOLMOD; a failed set-up), so that ADR ran.
   std::int64_t factorizations = 0;
   bool factor_unavailable = false;
   bool early_exit = false;  // stopped by settings.early_exit (residual above the tolerance)

@@ -1,9 +1,10 @@
 #pragma once
 // The solver interface of the run driver: relax a displacement field to equilibrium at a load
 // factor. One implementation per method, each in its own file pair (adr, newton; the Newton
-// preconditioners in preconditioner and factor_preconditioner), sharing one Equilibrium
-// (solver/equilibrium.hpp) by composition; make_solver is the one place that maps a method to
-// its implementation. docs/architecture.md says why an abstract class and how to add a method.
+// preconditioners in preconditioner, factor_preconditioner and amg_preconditioner), sharing one
+// Equilibrium (solver/equilibrium.hpp) by composition; make_solver is the one place that maps a
+// method to its implementation. docs/architecture.md says why an abstract class and how to add a
+// method.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -60,8 +61,15 @@ class Solver {
   MessageSink on_message;
 };
 
+/// Whether this build can run `method`: all but newton_amg without hypre (CMake option
+/// LPM_WITH_HYPRE). newton_factor without CHOLMOD runs: its preconditioner says so and ADR relaxes.
+bool method_built(config::SolverMethod method);
+/// Throws InputError naming solver.method if !method_built(method).
+void require_method_built(config::SolverMethod method);
+
 /// The solver of `method` on the lattice `view` with `boundary` (both must outlive it).
-/// SolverMethod::automatic is refused (std::invalid_argument): the run driver resolves it.
+/// SolverMethod::automatic is refused (std::invalid_argument): the run driver resolves it. A
+/// method this build lacks is refused as bad input (require_method_built).
 std::unique_ptr<Solver> make_solver(config::SolverMethod method, const forces::LatticeView& view,
                                     const loading::Boundary& boundary);
 

@@ -1,0 +1,79 @@
+// The BoomerAMG preconditioner of newton_amg (solver/amg_preconditioner.hpp, docs/solvers.md
+// "newton-amg"): the factor's matrix at the current bond states, handed to hypre, one V-cycle per
+// CG iteration. The set-up is seconds where a factorisation is minutes, but one V-cycle is a
+// weaker preconditioner than a factor: CG needs tens of iterations instead of a handful.
+#include "lpm/solver/amg_preconditioner.hpp"
+
+#ifdef LPM_HAVE_HYPRE
+
+#include <sstream>
+
+namespace lpm::solver {
+
+AmgPreconditioner::AmgPreconditioner() : amg_(std::make_unique<BoomerAmg>()) {}
+AmgPreconditioner::~AmgPreconditioner() = default;
+
+bool AmgPreconditioner::prepare(Equilibrium& equilibrium, const std::vector<double>& u,
+                                const RelaxationSettings& settings, RelaxationStats& stats,
+                                const MessageSink& note) {
+  if (settings.amg.rebuild_after_breaks && bonds_changed_since_setup(equilibrium)) stale_ = true;
+  if (!stale_ && amg_->ready()) return true;
+  return build(equilibrium, u, settings, stats, note);
+}
+
+void AmgPreconditioner::apply(const Equilibrium& equilibrium, const std::vector<double>& r,
+                              std::vector<double>& z) {
+  amg_->apply(r.data(), z.data());
+  const auto m = 3 * equilibrium.num_particles();
+  for (std::size_t k = 0; k < m; ++k)
+    if (!equilibrium.is_free(k)) z[k] = 0.0;
+}
+
+void AmgPreconditioner::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
+                                          const RelaxationSettings& settings) {
+  if (cg_iterations > settings.amg.refresh_iterations &&
+      (bonds_changed_since_setup(equilibrium) || damaged_))
+    stale_ = true;
+}
+
+void AmgPreconditioner::refresh(const Equilibrium& equilibrium) {
+  if (bonds_changed_since_setup(equilibrium) || damaged_) stale_ = true;
+}
+
+bool AmgPreconditioner::build(Equilibrium& equilibrium, const std::vector<double>& u,
+                              const RelaxationSettings& settings, RelaxationStats& stats,
+                              const MessageSink& on_message) {
+  const auto note = [&](const std::string& text) {
+    if (on_message) on_message(text);
+  };
+  if (matrix_.num_particles == 0)
+    matrix_ = stiffness_pattern(equilibrium.view(), settings.factor.stencil);
+  damaged_ =
+      assemble_preconditioner_matrix(equilibrium, u, settings.factor.shift, constrained_, matrix_);
+  amg_->set_matrix(matrix_);
+  const int error = amg_->setup(BoomerAmgOptions{});
+  ++setups_;
+  ++stats.factorizations;
+  stale_ = false;
+  built_revision_ = equilibrium.bond_state_revision();
+  const auto& s = amg_->stats();
+  if (setups_ == 1 || error != 0) {
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "solver: BoomerAMG of " << amg_->dofs() << " DOFs ("
+        << (settings.factor.stencil == Stencil::local ? "local" : "tangent")
+        << " stencil): " << s.levels << " levels, operator complexity " << s.operator_complexity
+        << ", set-up " << s.setup_seconds << " s";
+    if (error != 0) msg << "; hypre error " << error << ": adr takes over for this step";
+    note(msg.str());
+  }
+  if (error != 0) {
+    stale_ = true;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace lpm::solver
+
+#endif
