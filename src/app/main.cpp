@@ -56,6 +56,8 @@ int run(int argc, char** argv) {
   }
   if (!args.count("config"))
     throw lpm::InputError("command line: --config FILE is required (see lpm-dr --help)");
+  // Held until the run's end; --help and --version above do without (MPI's start-up takes ~0.6 s).
+  lpm::solver::HypreRuntime hypre_runtime(&argc, &argv);
 
   int threads = omp_get_num_procs();
   if (args.count("threads")) {
@@ -92,7 +94,6 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    lpm::solver::HypreRuntime hypre_runtime(&argc, &argv);
     return run(argc, argv);
   } catch (const lpm::InputError& e) {
     std::cerr << "lpm-dr: error: " << e.what() << std::endl;
