@@ -67,8 +67,8 @@ def start_one(binary, n, method, threads, work, trace, config):
     out_dir = os.path.join(work, f"n{n}_{method}")
     cfg = out_dir + ".json"
     if config:
-        with open(config) as f:
-            sc = json.load(f)
+        with open(config) as f:  # the configs start with // comment lines
+            sc = json.loads("".join(l for l in f if not l.lstrip().startswith("//")))
         sc.setdefault("solver", {})["method"] = method
         sc.setdefault("output", {})["directory"] = out_dir
     else:
