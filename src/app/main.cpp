@@ -1,6 +1,7 @@
 // lpm-dr: the command-line front end (docs/cli.md "Command line"). Everything else lives in the
 // library (app/run.hpp runs a scene with its outputs); this file parses flags into a request,
-// maps errors to exit codes and forwards signals.
+// maps errors to exit codes, forwards signals and holds MPI and hypre for newton-amg
+// (solver/hypre_runtime.hpp; nothing in a build without hypre).
 #include <omp.h>
 
 #include <atomic>
@@ -11,6 +12,7 @@
 
 #include "lpm/app/run.hpp"
 #include "lpm/core/error.hpp"
+#include "lpm/solver/hypre_runtime.hpp"
 #ifdef LPM_WITH_MPI
 #include "lpm/app/distributed_run.hpp"
 #endif
@@ -68,6 +70,8 @@ int run(int argc, char** argv, [[maybe_unused]] Communicator* comm) {
   }
   if (!args.count("config"))
     throw lpm::InputError("command line: --config FILE is required (see lpm-dr --help)");
+  // Held until the run's end; --help and --version above do without (MPI's start-up takes ~0.6 s).
+  lpm::solver::HypreRuntime hypre_runtime(&argc, &argv);
 
   int threads = omp_get_num_procs();
   if (args.count("threads")) {
