@@ -29,7 +29,6 @@ loading::Boundary make_boundary(const std::vector<config::GroupSpec>& specs,
   bc.prescribed_displacement.assign(3 * n, 0.0);
   bc.applied_force.assign(3 * n, 0.0);
   std::vector<int> owner(3 * n, -1);  // which group prescribes a DOF
-  static constexpr const char* axis[] = {"x", "y", "z"};
   std::int64_t owned_prescribed = 0;
   for (std::size_t g = 0; g < specs.size(); ++g) {
     const auto& spec = specs[g];
@@ -56,15 +55,8 @@ loading::Boundary make_boundary(const std::vector<config::GroupSpec>& specs,
       const double per_particle = spec.value[a] / static_cast<double>(members);
       for (const auto p : selected) {
         const std::size_t dof = 3 * static_cast<std::size_t>(p) + a;
-        if (owner[dof] >= 0) {
-          std::ostringstream msg;
-          msg << "boundary[" << g << "] (group \"" << spec.name << "\"): component " << axis[a]
-              << " of particle at (" << particles.position[3 * p] << ", "
-              << particles.position[3 * p + 1] << ", " << particles.position[3 * p + 2]
-              << ") is already prescribed by group \"" << specs[owner[dof]].name
-              << "\"; two groups must not prescribe the same component of one particle";
-          throw InputError(msg.str());
-        }
+        if (owner[dof] >= 0)
+          loading::throw_prescribed_twice(g, spec, a, particles, p, specs[owner[dof]]);
         owner[dof] = static_cast<int>(g);
         if (spec.prescription[a] == config::Prescription::displacement) {
           bc.dof_kind[dof] = loading::kPrescribed;

@@ -117,9 +117,7 @@ std::vector<std::uint8_t> detached_particles(const bonds::BondTable& bonds,
   std::vector<std::uint8_t> detached(n, 1);
   std::vector<std::size_t> stack;
   for (std::size_t i = 0; i < n; ++i) {
-    const bool anchored = boundary.dof_kind[3 * i] == loading::kPrescribed ||
-                          boundary.dof_kind[3 * i + 1] == loading::kPrescribed ||
-                          boundary.dof_kind[3 * i + 2] == loading::kPrescribed;
+    const bool anchored = loading::has_prescribed_dof(boundary, i);
     if (anchored && detached[i]) {
       detached[i] = 0;
       stack.push_back(i);
@@ -166,10 +164,7 @@ std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary&
   for (;;) {
     found.clear();
     for (std::size_t i = 0; i < n; ++i) {
-      const bool supported = boundary.dof_kind[3 * i] == loading::kPrescribed ||
-                             boundary.dof_kind[3 * i + 1] == loading::kPrescribed ||
-                             boundary.dof_kind[3 * i + 2] == loading::kPrescribed;
-      if (!supported && is_mechanism(bonds, i)) found.push_back(i);
+      if (!loading::has_prescribed_dof(boundary, i) && is_mechanism(bonds, i)) found.push_back(i);
     }
     if (found.empty()) return broken;
     for (const std::size_t i : found)

@@ -57,6 +57,19 @@ void check_single_layer(const config::GroupSpec& spec, const std::vector<std::in
 
 }  // namespace
 
+void throw_prescribed_twice(std::size_t g, const config::GroupSpec& spec, int axis,
+                            const lattice::ParticleStore& particles, std::int32_t p,
+                            const config::GroupSpec& other) {
+  static constexpr char kAxis[] = {'x', 'y', 'z'};
+  const auto i = static_cast<std::size_t>(p);
+  std::ostringstream msg;
+  msg << "boundary[" << g << "] (group \"" << spec.name << "\"): component " << kAxis[axis]
+      << " of particle at (" << particles.position[3 * i] << ", " << particles.position[3 * i + 1]
+      << ", " << particles.position[3 * i + 2] << ") is already prescribed by group \""
+      << other.name << "\"; two groups must not prescribe the same component of one particle";
+  throw InputError(msg.str());
+}
+
 Boundary make_boundary(const std::vector<config::GroupSpec>& specs, const lattice::Grid& grid,
                        const lattice::ParticleStore& particles) {
   const std::size_t n = particles.size();
@@ -65,7 +78,6 @@ Boundary make_boundary(const std::vector<config::GroupSpec>& specs, const lattic
   bc.prescribed_displacement.assign(3 * n, 0.0);
   bc.applied_force.assign(3 * n, 0.0);
   std::vector<int> owner(3 * n, -1);  // which group prescribes a DOF
-  static constexpr const char* axis[] = {"x", "y", "z"};
   for (std::size_t g = 0; g < specs.size(); ++g) {
     const auto& spec = specs[g];
     Group group{spec.name, select_region(spec.region, grid, particles), spec.prescription,
@@ -120,15 +132,8 @@ Boundary make_boundary(const std::vector<config::GroupSpec>& specs, const lattic
       for (std::size_t m = 0; m < group.members.size(); ++m) {
         const auto p = group.members[m];
         const std::size_t dof = 3 * static_cast<std::size_t>(p) + a;
-        if (owner[dof] >= 0) {
-          std::ostringstream msg;
-          msg << "boundary[" << g << "] (group \"" << spec.name << "\"): component " << axis[a]
-              << " of particle at (" << particles.position[3 * p] << ", "
-              << particles.position[3 * p + 1] << ", " << particles.position[3 * p + 2]
-              << ") is already prescribed by group \"" << specs[owner[dof]].name
-              << "\"; two groups must not prescribe the same component of one particle";
-          throw InputError(msg.str());
-        }
+        if (owner[dof] >= 0)
+          loading::throw_prescribed_twice(g, spec, a, particles, p, specs[owner[dof]]);
         owner[dof] = static_cast<int>(g);
         if (spec.prescription[a] == config::Prescription::displacement) {
           bc.dof_kind[dof] = kPrescribed;

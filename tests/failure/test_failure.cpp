@@ -552,10 +552,7 @@ TEST_CASE(
   const auto j = static_cast<std::size_t>(bonds.neighbour[to_j]);
   bonds.state[to_j] = bonds.state[bonds.mate(to_j)] = lpm::bonds::kIntact;  // i: 8 planar + i–j
   CHECK_FALSE(lpm::failure::is_mechanism(bonds, i));
-  const bool j_supported = model.boundary.dof_kind[3 * j] == lpm::loading::kPrescribed ||
-                           model.boundary.dof_kind[3 * j + 1] == lpm::loading::kPrescribed ||
-                           model.boundary.dof_kind[3 * j + 2] == lpm::loading::kPrescribed;
-  REQUIRE_FALSE(j_supported);
+  REQUIRE_FALSE(lpm::loading::has_prescribed_dof(model.boundary, j));
   for (std::uint32_t b = bonds.row_begin[j]; b < bonds.row_begin[j + 1]; ++b)
     if (offset_z(bonds, b) != 0 && static_cast<std::size_t>(bonds.neighbour[b]) != i)
       break_pair(bonds, b);
@@ -593,10 +590,7 @@ TEST_CASE(
   // A supported particle (prescribed DOF) is never removed, even when planar.
   bonds.state = fresh;
   std::size_t s = 0;
-  while (model.boundary.dof_kind[3 * s] != lpm::loading::kPrescribed &&
-         model.boundary.dof_kind[3 * s + 1] != lpm::loading::kPrescribed &&
-         model.boundary.dof_kind[3 * s + 2] != lpm::loading::kPrescribed)
-    ++s;
+  while (!lpm::loading::has_prescribed_dof(model.boundary, s)) ++s;
   for (std::uint32_t b = bonds.row_begin[s]; b < bonds.row_begin[s + 1]; ++b)
     if (offset_z(bonds, b) != 0) break_pair(bonds, b);
   REQUIRE(lpm::failure::is_mechanism(bonds, s));

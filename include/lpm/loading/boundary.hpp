@@ -30,6 +30,18 @@ struct Boundary {
   bool any_applied_force = false;
 };
 
+/// True if any DOF of particle i is prescribed (a support or a grip holds it).
+inline bool has_prescribed_dof(const Boundary& boundary, std::size_t i) {
+  return boundary.dof_kind[3 * i] == kPrescribed || boundary.dof_kind[3 * i + 1] == kPrescribed ||
+         boundary.dof_kind[3 * i + 2] == kPrescribed;
+}
+
+/// The InputError for group `g` (`spec`) prescribing component `axis` (0..2) of particle `p`,
+/// which group `other` already prescribes.
+[[noreturn]] void throw_prescribed_twice(std::size_t g, const config::GroupSpec& spec, int axis,
+                                         const lattice::ParticleStore& particles, std::int32_t p,
+                                         const config::GroupSpec& other);
+
 /// Particles selected by a region (face layers are counted in lattice layers).
 std::vector<std::int32_t> select_region(const config::RegionSpec& region, const lattice::Grid& grid,
                                         const lattice::ParticleStore& particles);
