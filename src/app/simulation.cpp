@@ -448,9 +448,10 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
     // Too many re-equilibrations in one step: retry with a smaller step.
     if (rebalances >= failure.max_rebalances && allow_cut) return Outcome::cut_back;
     const double energy_before = state_.history.back().strain_energy;
+    if (failure.remove_mechanisms) row_bond_state_ = model_.bonds.state;
     auto result = breaker_.break_batch(model_.bonds, failure.batch_fraction, failure.cleave);
     if (failure.remove_mechanisms)
-      result.broken += failure::remove_mechanisms(model_.bonds, model_.boundary);
+      result.broken += failure::remove_mechanisms(model_.bonds, model_.boundary, row_bond_state_);
     find_frozen();
     solver_->set_frozen(frozen_);
     // Energy released at fixed displacement by removing the bonds.

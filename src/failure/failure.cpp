@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+
+#include <Eigen/Dense>
 
 #include "lpm/core/error.hpp"
 #include "lpm/core/reduce.hpp"
@@ -174,6 +177,119 @@ std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary&
         bonds.state[bonds.mate(b)] = bonds::kBroken;
         ++broken;
       }
+  }
+}
+
+namespace {
+int intact_bond_count(const bonds::BondTable& bonds, std::size_t i) {
+  int count = 0;
+  for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
+    count += bonds.state[b] == bonds::kIntact;
+  return count;
+}
+}  // namespace
+
+std::size_t cluster_mechanism(const bonds::BondTable& bonds, const loading::Boundary& boundary,
+                              std::size_t seed, std::vector<std::size_t>& members) {
+  auto weak = [&](std::size_t i) {
+    const int count = intact_bond_count(bonds, i);
+    return count > 0 && count <= kClusterWeakBonds && !loading::has_prescribed_dof(boundary, i);
+  };
+  if (!weak(seed)) return 0;
+  std::vector<std::size_t> window{seed};
+  auto slot = [&](std::size_t j) {
+    const auto it = std::find(window.begin(), window.end(), j);
+    return it == window.end() ? -1 : static_cast<int>(it - window.begin());
+  };
+  for (std::size_t k = 0; k < window.size() && window.size() < kClusterWindow; ++k)
+    for (std::uint32_t b = bonds.row_begin[window[k]]; b < bonds.row_begin[window[k] + 1]; ++b) {
+      const auto j = static_cast<std::size_t>(bonds.neighbour[b]);
+      if (bonds.state[b] != bonds::kIntact || slot(j) >= 0 || !weak(j)) continue;
+      window.push_back(j);
+      if (window.size() == kClusterWindow) break;
+    }
+  // Compatibility matrix: one row per intact bond touching the window, d · (u_j − u_i) with the
+  // bond's integer lattice offset d (a row's scale does not change the rank), outside DOFs fixed.
+  // Its entries are small integers, so the pivoted LU decides the rank without ambiguity.
+  std::vector<std::array<int, 5>> rows;  // column of i, column of j (-1: fixed), d
+  for (std::size_t k = 0; k < window.size(); ++k)
+    for (std::uint32_t b = bonds.row_begin[window[k]]; b < bonds.row_begin[window[k] + 1]; ++b) {
+      if (bonds.state[b] != bonds::kIntact) continue;
+      const int other = slot(static_cast<std::size_t>(bonds.neighbour[b]));
+      if (other >= 0 && other < static_cast<int>(k)) continue;  // counted from the other end
+      const auto& dir = kDirections[bonds.direction[b]];
+      rows.push_back({static_cast<int>(k), other, dir.dx, dir.dy, dir.dz});
+    }
+  const auto cols = static_cast<Eigen::Index>(3 * window.size());
+  Eigen::MatrixXd compat = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), cols);
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (int a = 0; a < 3; ++a) {
+      compat(static_cast<Eigen::Index>(r), 3 * rows[r][0] + a) = -rows[r][2 + a];
+      if (rows[r][1] >= 0)
+        compat(static_cast<Eigen::Index>(r), 3 * rows[r][1] + a) = rows[r][2 + a];
+    }
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(compat);
+  if (lu.rank() == cols) return 0;
+  const Eigen::MatrixXd kernel = lu.kernel();
+  const double scale = kernel.cwiseAbs().maxCoeff();
+  std::size_t added = 0;
+  for (std::size_t k = 0; k < window.size(); ++k) {
+    if (kernel.middleRows(3 * static_cast<Eigen::Index>(k), 3).cwiseAbs().maxCoeff() <=
+        1e-9 * scale)
+      continue;  // does not move in any zero-energy motion
+    const auto it = std::lower_bound(members.begin(), members.end(), window[k]);
+    if (it != members.end() && *it == window[k]) continue;
+    members.insert(it, window[k]);
+    ++added;
+  }
+  return added;
+}
+
+std::vector<std::size_t> changed_particles(const bonds::BondTable& bonds,
+                                           const std::vector<std::uint8_t>& state_before) {
+  std::vector<std::size_t> changed;
+  const std::size_t n = bonds.row_begin.size() - 1;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
+      if (bonds.state[b] != state_before[b]) {
+        changed.push_back(i);
+        break;
+      }
+  return changed;
+}
+
+std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary,
+                               const std::vector<std::uint8_t>& state_before) {
+  std::int64_t broken = 0;
+  std::vector<std::size_t> seeds = changed_particles(bonds, state_before);
+  std::vector<std::uint8_t> snapshot;
+  std::vector<std::size_t> found;
+  std::vector<std::uint8_t> in_found(bonds.row_begin.size() - 1, 0);
+  for (;;) {
+    snapshot = bonds.state;
+    broken += remove_mechanisms(bonds, boundary);
+    const auto planar = changed_particles(bonds, snapshot);
+    std::vector<std::size_t> merged;
+    std::set_union(seeds.begin(), seeds.end(), planar.begin(), planar.end(),
+                   std::back_inserter(merged));
+    found.clear();
+    for (const std::size_t s : merged)
+      if (!std::binary_search(found.begin(), found.end(), s))
+        cluster_mechanism(bonds, boundary, s, found);
+    if (found.empty()) return broken;
+    snapshot = bonds.state;
+    for (const std::size_t i : found) in_found[i] = 1;
+    for (const std::size_t i : found)
+      for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
+        if (bonds.state[b] != bonds::kIntact ||
+            in_found[static_cast<std::size_t>(bonds.neighbour[b])])
+          continue;
+        bonds.state[b] = bonds::kBroken;
+        bonds.state[bonds.mate(b)] = bonds::kBroken;
+        ++broken;
+      }
+    for (const std::size_t i : found) in_found[i] = 0;
+    seeds = changed_particles(bonds, snapshot);
   }
 }
 

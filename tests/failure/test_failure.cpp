@@ -597,3 +597,69 @@ TEST_CASE(
   lpm::failure::remove_mechanisms(bonds, model.boundary);
   CHECK(intact_bonds(bonds, s) > 0);
 }
+
+TEST_CASE(
+    "a pair of particles that can translate together without stretching a bond is a cluster "
+    "mechanism: the per-particle rule keeps it, the cluster rule cuts it loose; rigid windows "
+    "and unchanged bonds find nothing (docs/solvers.md)") {
+  auto model = lpm::app::build_model(lpm::config::parse_scene(
+      coupon(0.0625, 1.0, 0.5, {{0, 0.5}}, 0.001, 1).dump(), "cluster_mechanisms.json"));
+  auto& bonds = model.bonds;
+  const auto fresh = bonds.state;
+  const std::size_t n = model.particles.size();
+  // Intact lattice: no window anywhere moves (edge and corner particles are weak but rigid).
+  std::vector<std::size_t> found;
+  for (std::size_t p = 0; p < n; ++p)
+    lpm::failure::cluster_mechanism(bonds, model.boundary, p, found);
+  CHECK(found.empty());
+
+  // i keeps its plane z = const plus the axial bond to j above it; j keeps its own plane plus
+  // that bond. Each spans 3-D through i–j, but together they slide along z.
+  const std::size_t i = interior_particle(bonds);
+  REQUIRE(i < n);
+  std::uint32_t to_j = bonds.row_begin[i];
+  while (offset_z(bonds, to_j) != 1 || lpm::bonds::kDirections[bonds.direction[to_j]].dx != 0 ||
+         lpm::bonds::kDirections[bonds.direction[to_j]].dy != 0)
+    ++to_j;
+  const auto j = static_cast<std::size_t>(bonds.neighbour[to_j]);
+  REQUIRE_FALSE(lpm::loading::has_prescribed_dof(model.boundary, j));
+  for (const std::size_t p : {i, j})
+    for (std::uint32_t b = bonds.row_begin[p]; b < bonds.row_begin[p + 1]; ++b)
+      if (offset_z(bonds, b) != 0 && b != to_j && b != bonds.mate(to_j)) break_pair(bonds, b);
+  REQUIRE(intact_bonds(bonds, i) == 9);
+  REQUIRE(intact_bonds(bonds, j) == 9);
+  CHECK_FALSE(lpm::failure::is_mechanism(bonds, i));
+  CHECK_FALSE(lpm::failure::is_mechanism(bonds, j));
+  found.clear();
+  CHECK(lpm::failure::cluster_mechanism(bonds, model.boundary, i, found) == 2);
+  CHECK(found == std::vector<std::size_t>{std::min(i, j), std::max(i, j)});
+  // Seeded from j the same pair; a second call adds nothing.
+  CHECK(lpm::failure::cluster_mechanism(bonds, model.boundary, j, found) == 0);
+
+  // Restoring one out-of-plane bond of j to a third particle makes the window rigid.
+  std::uint32_t restore = bonds.row_begin[j];
+  while (offset_z(bonds, restore) == 0 || restore == bonds.mate(to_j)) ++restore;
+  bonds.state[restore] = bonds.state[bonds.mate(restore)] = lpm::bonds::kIntact;
+  found.clear();
+  CHECK(lpm::failure::cluster_mechanism(bonds, model.boundary, i, found) == 0);
+  break_pair(bonds, restore);
+
+  // Nothing changed since `state_before`: no seeds, nothing removed (the rule looks where bonds
+  // broke). From the intact lattice: the per-particle rule keeps the pair, the cluster rule
+  // breaks its 16 bonds to the outside, which leaves i and j on one line, so the next round's
+  // per-particle rule takes i–j too: both loose.
+  auto before_removal = bonds.state;
+  CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary, before_removal) == 0);
+  CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary) == 0);
+  CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary, fresh) == 17);
+  CHECK(intact_bonds(bonds, i) == 0);
+  CHECK(intact_bonds(bonds, j) == 0);
+  const auto detached = lpm::failure::detached_particles(bonds, model.boundary, n);
+  CHECK(detached[i] == 1);
+  CHECK(detached[j] == 1);
+  std::size_t loose = 0;
+  for (const auto d : detached) loose += d;
+  CHECK(loose == 2);
+  for (std::uint32_t b = 0; b < bonds.num_bond_ends(); ++b)
+    CHECK(bonds.state[b] == bonds.state[bonds.mate(b)]);
+}

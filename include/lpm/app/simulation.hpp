@@ -141,6 +141,7 @@ class Simulation {
   std::vector<double> critical_;
   failure::BondBreaker breaker_;
   std::vector<std::uint8_t> saved_bond_state_;
+  std::vector<std::uint8_t> row_bond_state_;  // bond states before a row's breaks (mechanism seeds)
   RunState saved_state_;          // the state at the start of a step, without history rows (undo)
   std::size_t history_mark_ = 0;  // history rows at the start of the step
   // Detached fragments of the current step: frozen particles (empty without failure) and the

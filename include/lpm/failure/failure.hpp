@@ -82,6 +82,38 @@ std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary&
 /// True if the intact bonds of particle i do not span three dimensions (and it has some).
 bool is_mechanism(const bonds::BondTable& bonds, std::size_t i);
 
+/// Particles of a cluster mechanism may keep at most this many intact bonds (half of the 18
+/// directions: an edge particle of an intact box keeps 9).
+inline constexpr int kClusterWeakBonds = 9;
+/// The cluster test looks at up to this many particles around each seed.
+inline constexpr std::size_t kClusterWindow = 24;
+
+/// The particles that can move without stretching any intact bond (the kernel of the linearised
+/// bond elongations, docs/solvers.md "Cluster mechanisms") within a window of weakly bonded
+/// particles around `seed`: the window is the seed and the particles reached from it through
+/// intact bonds among particles with at most kClusterWeakBonds intact bonds and no prescribed DOF
+/// (breadth first, in bond order, at most kClusterWindow), everything outside held fixed. Holding
+/// the outside fixed makes the test sound for any window: a motion found here, extended by zero,
+/// moves the whole lattice without stretching a bond. Empty when the window is rigid (or the seed
+/// is not weak). Appends to `members` (sorted, no duplicates) and returns how many it added.
+std::size_t cluster_mechanism(const bonds::BondTable& bonds, const loading::Boundary& boundary,
+                              std::size_t seed, std::vector<std::size_t>& members);
+
+/// Particles with a bond whose state differs from `state_before` (ascending).
+std::vector<std::size_t> changed_particles(const bonds::BondTable& bonds,
+                                           const std::vector<std::uint8_t>& state_before);
+
+/// remove_mechanisms, then the cluster rule: every window (cluster_mechanism) around a particle
+/// whose bonds changed since `state_before` that can move without stretching a bond loses its
+/// bonds to the particles outside that motion, so it is cut loose as a fragment (and frozen as
+/// one). Rounds (per-particle rule, then the clusters around the particles the last round
+/// changed) repeat until neither finds anything; each round finds first, then breaks, so the
+/// result does not depend on the order. A new mechanism always has a particle whose bonds changed
+/// (else it was one before), so seeding from them finds what a scan of every particle would,
+/// within the window's size. Returns the number of bonds (pairs) broken.
+std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary,
+                               const std::vector<std::uint8_t>& state_before);
+
 struct BreakResult {
   double max_ratio = 0;     // largest stretch / critical stretch over intact bonds in tension
   std::int64_t broken = 0;  // bonds (pairs) broken in this call
