@@ -16,14 +16,14 @@ namespace lpm::app {
 
 namespace {
 
-// What this slice distributes (docs/distributed.md, "Not distributed yet"): an elastic ADR run.
+// What is distributed (docs/distributed.md, "Not distributed yet"): an ADR run, elastic or with
+// the failure protocol.
 void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest& request) {
   auto refuse = [](const std::string& field, const std::string& why) {
     throw InputError(field + ": " + why +
                      " is not distributed yet (docs/distributed.md); run the scene on one process "
                      "(the lpm-dr of the default build)");
   };
-  if (scene.failure.enabled) refuse("failure.enabled", "bond failure");
   if (scene.solver.method != config::SolverMethod::adr)
     refuse("solver.method", std::string("a distributed run uses \"adr\"; \"") +
                                 std::string(config::solver_method_name(scene.solver.method)) +
@@ -90,7 +90,19 @@ DistributedPart build_distributed_part(const RunRequest& request, distributed::C
     return distributed::make_boundary(scene.groups, g, p, group_sizes);
   };
   DistributedPart result{named([&] { return build_model(scene, &part); }), layout};
-  result.model.num_with_shell_sums = static_cast<std::size_t>(layout.num_with_shell_sums());
+  auto& model = result.model;
+  model.num_with_shell_sums = static_cast<std::size_t>(layout.num_with_shell_sums());
+  model.global_index = distributed::global_indices(layout);
+  // A no-fail region must select particles somewhere, not on every process (build_model left it
+  // to here): the same sum, and so the same verdict, on every process.
+  for (std::size_t k = 0; k < scene.failure.no_fail.size(); ++k) {
+    std::int64_t owned = 0;
+    for (const auto i :
+         loading::select_region(scene.failure.no_fail[k], model.grid, model.particles))
+      owned += static_cast<std::size_t>(i) < model.particles.num_owned ? 1 : 0;
+    const std::int64_t members = comm.sum(owned);
+    named([&] { check_no_fail_members(k, members); });
+  }
   return result;
 }
 

@@ -197,10 +197,7 @@ Model build_model(const config::Scene& scene, const ModelPart* part) {
   for (std::size_t k = 0; k < scene.failure.no_fail.size(); ++k) {
     const auto members =
         loading::select_region(scene.failure.no_fail[k], model.grid, model.particles);
-    if (members.empty())
-      throw InputError("failure.no_fail[" + std::to_string(k) +
-                       "]: selects no particle; check the face/layers or the box corners against "
-                       "the specimen (particles sit at (i + 1/2)·2R)");
+    if (!part) check_no_fail_members(k, static_cast<std::int64_t>(members.size()));
     model.no_fail.resize(model.particles.size(), 0);
     for (const auto i : members) model.no_fail[static_cast<std::size_t>(i)] = 1;
   }
@@ -282,6 +279,13 @@ std::string describe_model(const Model& m) {
   return out.str();
 }
 
+void check_no_fail_members(std::size_t k, std::int64_t members) {
+  if (members == 0)
+    throw InputError("failure.no_fail[" + std::to_string(k) +
+                     "]: selects no particle; check the face/layers or the box corners against "
+                     "the specimen (particles sit at (i + 1/2)·2R)");
+}
+
 failure::FailureInputs failure_inputs(const Model& model) {
   failure::FailureInputs in;
   for (const auto& ply : model.plies) {
@@ -295,6 +299,7 @@ failure::FailureInputs failure_inputs(const Model& model) {
   in.radius = model.grid.radius;
   in.scatter = model.scene.failure.scatter;
   in.seed = model.scene.failure.seed;
+  in.global_index = model.global_index.empty() ? nullptr : model.global_index.data();
   return in;
 }
 

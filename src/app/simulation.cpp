@@ -123,7 +123,10 @@ Simulation::Simulation(Model& model, RunOptions options)
       options_(std::move(options)),
       solver_(solver::make_solver(resolve_solver_method(model.scene.solver.method, model),
                                   model.view(), model.boundary)),
-      breaker_(model.scene.failure.enabled ? model.bonds.num_bond_ends() : 0) {
+      breaker_(model.scene.failure.enabled ? model.bonds.num_bond_ends() : 0),
+      shared_{options_.collective, model.global_index.empty() ? nullptr : model.global_index.data(),
+              model.particles.num_owned,
+              std::max(model.particles.num_owned, model.num_with_shell_sums)} {
   const std::size_t dofs = 3 * model.particles.size();
   state_.displacement.assign(dofs, 0.0);
   state_.displacement_before.assign(dofs, 0.0);
@@ -133,8 +136,7 @@ Simulation::Simulation(Model& model, RunOptions options)
     saved_bond_state_.resize(model.bonds.num_bond_ends());
     shell_scratch_.resize(forces::kShellSumStride * model.particles.size());
     // Pieces cut loose from the start are frozen from the start, as after a restart (restore()).
-    solver_->set_frozen(
-        failure::detached_particles(model.bonds, model.boundary, model.particles.size()));
+    solver_->set_frozen(failure::detached_particles(model.bonds, model.boundary, shared_));
   }
   copy_run_state(state_, saved_state_, /*arrays=*/true);
   // The loaded group: the first one with the largest non-zero prescription (displacement first).
@@ -165,10 +167,9 @@ void Simulation::restore(RunState state) {
   state_ = std::move(state);
   for (const auto& row : state_.history)
     peak_abs_load_ = std::max(peak_abs_load_, std::abs(loaded_force(row)));
-  solver_->set_frozen(
-      model_.scene.failure.enabled
-          ? failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size())
-          : std::vector<std::uint8_t>{});
+  solver_->set_frozen(model_.scene.failure.enabled
+                          ? failure::detached_particles(model_.bonds, model_.boundary, shared_)
+                          : std::vector<std::uint8_t>{});
 }
 
 double Simulation::elapsed() const {
@@ -232,17 +233,10 @@ output::HistoryRow Simulation::measure(int increment, double load_factor, std::i
   }
   row.strain_energy = forces::strain_energy(model_.view(), u.data(), solver_->shell_sums().data(),
                                             options_.collective);
-  std::int64_t broken = 0;
-  const auto& bonds = model_.bonds;
-  const auto angles = ply_angles(model_);
-  for (std::size_t i = 0; i < model_.particles.size(); ++i)
-    for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
-      if (bonds.state[b] != bonds::kIntact && static_cast<std::size_t>(bonds.neighbour[b]) > i) {
-        ++broken;
-        ++row.broken_by_group[static_cast<int>(
-            failure::damage_group(bonds, model_.particles.ply.data(), angles, i, b))];
-      }
-  row.broken_bonds = broken;
+  const auto broken =
+      failure::count_broken(model_.bonds, model_.particles.ply.data(), ply_angles(model_), shared_);
+  row.broken_by_group = broken.by_group;
+  row.broken_bonds = broken.total;
   row.bonds_broken_in_row = broken_now;
   row.iterations = iterations;
   row.residual = residual;
@@ -333,15 +327,23 @@ std::function<bool(const std::vector<double>&)> Simulation::post_peak_exit(
   // "Clearly below": under half the stop level at a residual of 1e-3 (kEarlyExitTolerance).
   const double level = 0.5 * frac * peak;
   const int axis = loaded_axis_;
-  return [&group, level, axis](const std::vector<double>& f) {
+  const core::Collective* collective = options_.collective;
+  return [&group, level, axis, collective](const std::vector<double>& f) {
     double reaction = 0;
+    if (collective) {  // every process's members in member order: the same sum (measure())
+      std::vector<double> values;
+      for (const auto p : group.members)
+        values.push_back(f[3 * static_cast<std::size_t>(p) + axis]);
+      for (const double v : collective->gather_in_order(values)) reaction -= v;
+      return std::abs(reaction) < level;
+    }
     for (const auto p : group.members) reaction -= f[3 * static_cast<std::size_t>(p) + axis];
     return std::abs(reaction) < level;
   };
 }
 
 void Simulation::find_frozen() {
-  frozen_ = failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size());
+  frozen_ = failure::detached_particles(model_.bonds, model_.boundary, shared_);
   critical_masked_ = false;
   if (std::find(frozen_.begin(), frozen_.end(), std::uint8_t{1}) == frozen_.end()) return;
   masked_critical_ = critical_;
@@ -371,8 +373,7 @@ void Simulation::undo_step() {
   copy_run_state(saved_state_, state_, /*arrays=*/true);
   state_.history.resize(history_mark_);
   if (failure)
-    solver_->set_frozen(
-        failure::detached_particles(model_.bonds, model_.boundary, model_.particles.size()));
+    solver_->set_frozen(failure::detached_particles(model_.bonds, model_.boundary, shared_));
 }
 
 void Simulation::warm_start(double lambda_target) {
@@ -441,21 +442,24 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
   auto& u = state_.displacement;
   // The step overshot the onset of breaking: bisect so that bonds start to break at (close to)
   // the load where they reach their critical stretch.
-  if (allow_cut && breaker_.max_ratio(view, u.data(), critical_in_use()) > 1.0 + failure.overshoot)
+  if (allow_cut && failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) >
+                       1.0 + failure.overshoot)
     return Outcome::cut_back;
   int rebalances = 0;
-  while (breaker_.max_ratio(view, u.data(), critical_in_use()) >= 1.0) {
+  while (failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) >= 1.0) {
     // Too many re-equilibrations in one step: retry with a smaller step.
     if (rebalances >= failure.max_rebalances && allow_cut) return Outcome::cut_back;
     const double energy_before = state_.history.back().strain_energy;
-    auto result = breaker_.break_batch(model_.bonds, failure.batch_fraction, failure.cleave);
+    auto result = failure::break_batch(breaker_, model_.bonds, failure.batch_fraction,
+                                       failure.cleave, shared_);
     if (failure.remove_mechanisms)
-      result.broken += failure::remove_mechanisms(model_.bonds, model_.boundary);
+      result.broken += failure::remove_mechanisms(model_.bonds, model_.boundary, shared_);
     find_frozen();
     solver_->set_frozen(frozen_);
     // Energy released at fixed displacement by removing the bonds.
     forces::compute_shell_sums(view, u.data(), shell_scratch_.data());
-    const double energy_after = forces::strain_energy(view, u.data(), shell_scratch_.data());
+    const double energy_after =
+        forces::strain_energy(view, u.data(), shell_scratch_.data(), options_.collective);
     state_.released_energy += energy_before - energy_after;
     settings.early_exit = post_peak_exit(history_mark_);
     if (!relax_and_record(lambda_target, settings, result.broken, RowKind::failure))

@@ -87,6 +87,45 @@ std::int64_t Communicator::sum(std::int64_t value) const {
   return total;
 }
 
+double Communicator::max(double value) const {
+  double largest = 0;
+  MPI_Allreduce(&value, &largest, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return largest;
+}
+
+void Communicator::merge_ghost_flags(std::uint32_t* flags) const {
+  // Back: every ghost segment to the process it came from (the exchange plan reversed, each
+  // message under its forward tag), OR-ed there into the owned slice it copies.
+  std::size_t total = 0;
+  for (const auto& t : plan_.sends) total += static_cast<std::size_t>(t.count);
+  returned_.resize(total);
+  std::size_t k = 0, offset = 0;
+  for (const auto& t : plan_.sends) {
+    MPI_Irecv(returned_.data() + offset, as_count(t.count), MPI_UINT32_T, t.peer, t.tag, comm_,
+              &requests_[k++]);
+    offset += static_cast<std::size_t>(t.count);
+  }
+  for (const auto& t : plan_.receives)
+    MPI_Isend(flags + t.first, as_count(t.count), MPI_UINT32_T, t.peer, t.tag, comm_,
+              &requests_[k++]);
+  MPI_Waitall(static_cast<int>(k), requests_.data(), MPI_STATUSES_IGNORE);
+  offset = 0;
+  for (const auto& t : plan_.sends) {
+    for (std::int64_t m = 0; m < t.count; ++m)
+      flags[t.first + m] |= returned_[offset + static_cast<std::size_t>(m)];
+    offset += static_cast<std::size_t>(t.count);
+  }
+  // Forth: the merged owned values to every ghost copy, as exchange_ghosts sends displacements.
+  k = 0;
+  for (const auto& t : plan_.receives)
+    MPI_Irecv(flags + t.first, as_count(t.count), MPI_UINT32_T, t.peer, t.tag, comm_,
+              &requests_[k++]);
+  for (const auto& t : plan_.sends)
+    MPI_Isend(flags + t.first, as_count(t.count), MPI_UINT32_T, t.peer, t.tag, comm_,
+              &requests_[k++]);
+  MPI_Waitall(static_cast<int>(k), requests_.data(), MPI_STATUSES_IGNORE);
+}
+
 void Communicator::settle(int kind, const std::string& message) const {
   int worst = 0;
   MPI_Allreduce(&kind, &worst, 1, MPI_INT, MPI_MAX, comm_);

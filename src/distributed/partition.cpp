@@ -59,6 +59,15 @@ std::int64_t LocalLayout::segment_start(int s) const {
   return first;
 }
 
+std::vector<std::int64_t> global_indices(const LocalLayout& layout) {
+  std::vector<std::int64_t> index;
+  index.reserve(static_cast<std::size_t>(layout.num_particles()));
+  for (std::int64_t g = layout.owned.begin; g < layout.owned.end; ++g) index.push_back(g);
+  for (const auto& segment : layout.ghosts)
+    for (std::int64_t g = segment.begin; g < segment.end; ++g) index.push_back(g);
+  return index;
+}
+
 lattice::ParticleStore arrange(const lattice::ParticleStore& planes, const SlabPartition& p,
                                const LocalLayout& l) {
   const std::int64_t base = p.plane_start[static_cast<std::size_t>(l.first_plane)];

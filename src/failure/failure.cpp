@@ -98,8 +98,12 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
               : table[particle_ply[i] * bonds::kNumDirections + d];
       if (cov > 0 && s > 0) {
         // Key the draw by the bond (lower particle index + its direction), the same at both ends.
-        const std::uint64_t lo = std::min(i, j);
-        const int dir_lo = i < j ? d : bonds::opposite(d);
+        const std::uint64_t gi =
+            in.global_index ? static_cast<std::uint64_t>(in.global_index[i]) : i;
+        const std::uint64_t gj =
+            in.global_index ? static_cast<std::uint64_t>(in.global_index[j]) : j;
+        const std::uint64_t lo = std::min(gi, gj);
+        const int dir_lo = gi < gj ? d : bonds::opposite(d);
         const double factor =
             std::clamp(1.0 + cov * hashed_normal(in.seed, lo * 18 + dir_lo), 0.2, 1.8);
         s *= factor;
@@ -216,13 +220,14 @@ std::int64_t sever_diagonals(bonds::BondTable& bonds, std::size_t i, int axis, i
 }
 }  // namespace
 
-BreakResult BondBreaker::break_batch(bonds::BondTable& bonds, double fraction, bool cleave) {
+BreakResult BondBreaker::break_batch(bonds::BondTable& bonds, double fraction, bool cleave,
+                                     std::size_t rows) {
   BreakResult r;
   r.max_ratio = last_max_;
   if (last_max_ < 1.0) return r;
   // Bonds within the fraction of the most critical one; ties (symmetric lattices) break together.
   const double threshold = std::max(1.0, fraction * last_max_ * (1.0 - 1e-12));
-  const std::size_t n = bonds.row_begin.size() - 1;
+  const std::size_t n = std::min(rows, bonds.row_begin.size() - 1);
   for (std::size_t i = 0; i < n; ++i) {
     for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
       if (bonds.state[b] != bonds::kIntact) continue;

@@ -45,6 +45,9 @@ struct Model {
   // A distributed run's part (ModelPart): the owned particles and the ghosts next to them, whose
   // shell sums the force pass computes (forces::LatticeView::num_with_shell_sums); 0 otherwise.
   std::size_t num_with_shell_sums = 0;
+  // A distributed run's part: each stored particle's index in the whole lattice's order (the
+  // failure scatter's key, the broken-bond count's tie-break); empty otherwise.
+  std::vector<std::int64_t> global_index;
 
   double particle_volume() const { return 8.0 * grid.radius * grid.radius * grid.radius; }
   forces::LatticeView view() const {
@@ -73,8 +76,12 @@ struct ModelPart {
 };
 
 /// Build and check the model (of the whole specimen, or of `part`). Throws InputError with the
-/// offending config field.
+/// offending config field. With `part`, a failure.no_fail region may select none of the part's
+/// particles: the caller checks the regions over every process (check_no_fail_members).
 Model build_model(const config::Scene& scene, const ModelPart* part = nullptr);
+
+/// The InputError for failure.no_fail[k] when it selects `members` = 0 particles.
+void check_no_fail_members(std::size_t k, std::int64_t members);
 
 /// The model's failure data in the narrow form the failure layer takes (failure/failure.hpp).
 failure::FailureInputs failure_inputs(const Model& model);

@@ -14,6 +14,7 @@
 #include "lpm/app/observer.hpp"
 #include "lpm/core/collective.hpp"
 #include "lpm/failure/failure.hpp"
+#include "lpm/failure/shared_lattice.hpp"
 #include "lpm/output/history.hpp"
 #include "lpm/output/run_state.hpp"
 #include "lpm/solver/solver.hpp"
@@ -140,6 +141,9 @@ class Simulation {
   RunState state_;
   std::vector<double> critical_;
   failure::BondBreaker breaker_;
+  // The failure steps' view of the lattice: this process's part in a distributed run
+  // (failure/shared_lattice.hpp), else the whole lattice.
+  failure::SharedLattice shared_;
   std::vector<std::uint8_t> saved_bond_state_;
   RunState saved_state_;          // the state at the start of a step, without history rows (undo)
   std::size_t history_mark_ = 0;  // history rows at the start of the step

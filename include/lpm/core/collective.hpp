@@ -27,6 +27,13 @@ class Collective {
   virtual std::vector<double> gather_in_order(const std::vector<double>& local) const = 0;
   /// Sum of a count over the processes.
   virtual std::int64_t sum(std::int64_t value) const = 0;
+  /// Largest of `value` over the processes (exact: the same bits on every process).
+  virtual double max(double value) const = 0;
+  /// Per-particle bit flags (owned particles first, then the ghosts): every process's ghost
+  /// copies are OR-ed into the owner's entry, then every ghost gets its owner's merged value, so
+  /// that each particle's flags are the union of what any process set on any copy of it (the
+  /// failure protocol's bond states and fragment labels, failure/shared_lattice.hpp).
+  virtual void merge_ghost_flags(std::uint32_t* flags) const = 0;
 };
 
 }  // namespace lpm::core

@@ -30,6 +30,8 @@ class Communicator final : public core::Collective {
                   double* total) const override;
   std::vector<double> gather_in_order(const std::vector<double>& local) const override;
   std::int64_t sum(std::int64_t value) const override;
+  double max(double value) const override;
+  void merge_ghost_flags(std::uint32_t* flags) const override;
 
   /// Bytes one exchange of `width` doubles per particle receives on this process.
   std::int64_t halo_bytes(int width) const;
@@ -81,6 +83,7 @@ class Communicator final : public core::Collective {
   std::vector<int> block_counts_;  // reduction blocks per process
   mutable std::vector<MPI_Request> requests_;
   mutable std::vector<double> gathered_;
+  mutable std::vector<std::uint32_t> returned_;  // merge_ghost_flags: the ghosts sent back
   mutable std::int64_t exchanges_ = 0;
   mutable double exchange_seconds_ = 0, block_sum_seconds_ = 0;
 };

@@ -61,6 +61,10 @@ struct LocalLayout {
 
 LocalLayout local_layout(const SlabPartition& partition, int rank);
 
+/// The index in the whole lattice's order of every particle of the layout's store (owned, then
+/// the ghost segments).
+std::vector<std::int64_t> global_indices(const LocalLayout& layout);
+
 /// Rearrange `planes` — lattice::fill_specimen of the layout's planes, in global order — into the
 /// store's order: owned particles (num_owned), then the ghost segments (num_halo).
 lattice::ParticleStore arrange(const lattice::ParticleStore& planes, const SlabPartition& partition,

@@ -38,6 +38,9 @@ struct FailureInputs {
   double radius = 0;
   double scatter = 0;  // coefficient of variation
   std::uint64_t seed = 1;
+  // A distributed run's part: each stored particle's index in the whole lattice's order, which
+  // keys the scatter (the same draw per bond on any number of processes); null: the store's own.
+  const std::int64_t* global_index = nullptr;
 };
 
 /// Damage group of bond end b at particle i: interface if it joins two plies, else by its family
@@ -99,7 +102,13 @@ class BondBreaker {
   /// diagonals of i and of j that cross the same mid-plane: the crack face it opens cuts them.
   /// Without it, a uniform field breaks the axial bonds everywhere while the much stronger
   /// diagonals keep carrying load (diffuse softening instead of a crack).
-  BreakResult break_batch(bonds::BondTable& bonds, double fraction, bool cleave);
+  /// `rows`: only the bonds of the first `rows` particles are decided (a distributed run's owned
+  /// ones, failure/shared_lattice.hpp); their mate ends are written wherever they are.
+  BreakResult break_batch(bonds::BondTable& bonds, double fraction, bool cleave,
+                          std::size_t rows = SIZE_MAX);
+  /// A distributed run (failure/shared_lattice.hpp): the largest ratio over every process, in
+  /// place of this process's, for break_batch.
+  void set_max_ratio(double largest) { last_max_ = largest; }
 
  private:
   std::vector<double> ratio_;
