@@ -54,7 +54,8 @@ add_test(NAME tools/count-cracks
 
 # Distributed runs over MPI (docs/distributed.md), only with LPM_WITH_MPI: 1, 2 and 3 processes
 # (oversubscribed on a small machine) give the single-process history bit for bit, also with two
-# threads per process; bad input makes every process exit 2 with one message naming the field.
+# threads per process, elastic and with the failure protocol (a crack across the process cut
+# included); bad input makes every process exit 2 with one message naming the field.
 if(LPM_WITH_MPI)
   set(mpi_compare /usr/bin/env python3 ${PROJECT_SOURCE_DIR}/tests/distributed/compare_ranks.py)
   set(mpi_scene ${PROJECT_SOURCE_DIR}/tests/distributed/open_hole_elastic.json)
@@ -65,9 +66,35 @@ if(LPM_WITH_MPI)
   add_test(NAME mpi/ranks-times-threads
            COMMAND ${mpi_compare} compare ${mpi_common} --serial $<TARGET_FILE:lpm-dr-serial>
                    --ranks 2 --threads 2 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/threads)
-  add_test(NAME mpi/refuses-failure
-           COMMAND ${mpi_compare} refuse ${mpi_common} --set failure.enabled=true
-                   --expect "failure.enabled" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/failure)
+  set(mpi_failure_scene ${PROJECT_SOURCE_DIR}/tests/distributed/open_hole_failure.json)
+  set(mpi_failure --mpirun ${MPIEXEC_EXECUTABLE} --binary $<TARGET_FILE:lpm-dr>
+                  --config ${mpi_failure_scene})
+  add_test(NAME mpi/failure-ranks-give-the-serial-history
+           COMMAND ${mpi_compare} compare ${mpi_failure} --serial $<TARGET_FILE:lpm-dr-serial>
+                   --ranks 1 2 3 --failure --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/failure)
+  add_test(NAME mpi/failure-crack-across-ranks
+           COMMAND ${mpi_compare} compare --mpirun ${MPIEXEC_EXECUTABLE}
+                   --binary $<TARGET_FILE:lpm-dr>
+                   --config ${PROJECT_SOURCE_DIR}/tests/distributed/notch_across_ranks.json
+                   --serial $<TARGET_FILE:lpm-dr-serial> --ranks 2 --failure --across
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/across)
+  # What is still not distributed, in a failure run: refused on every process.
+  add_test(NAME mpi/refuses-checkpoints
+           COMMAND ${mpi_compare} refuse ${mpi_failure} --set output.checkpoint_every=5
+                   --expect "output.checkpoint_every"
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/checkpoints)
+  add_test(NAME mpi/refuses-a-newton-method
+           COMMAND ${mpi_compare} refuse ${mpi_failure} --set "solver.method=\"newton-pcg\""
+                   --expect "solver.method" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/newton)
+  add_test(NAME mpi/refuses-contact
+           COMMAND ${mpi_compare} refuse ${mpi_failure} --set lattice.contact=true
+                   --expect "lattice.contact" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/contact)
+  # A no-fail zone must select particles on some process (the x+ tab of the scene lies on the last
+  # one only, and is accepted); one on none is refused by every process.
+  add_test(NAME mpi/refuses-a-no-fail-zone-on-no-particle
+           COMMAND ${mpi_compare} refuse ${mpi_failure}
+                   --set "failure.no_fail=[{\"box\": [[10, 10, 10], [11, 11, 11]]}]"
+                   --expect "failure.no_fail[0]" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/no_fail)
   add_test(NAME mpi/refuses-more-ranks-than-blocks
            COMMAND ${mpi_compare} refuse ${mpi_common} --np 6 --expect "at most 5 process(es)"
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/blocks)
@@ -85,7 +112,10 @@ if(LPM_WITH_MPI)
                    --expect "already prescribed" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/one)
   set_tests_properties(mpi/ranks-give-the-serial-history mpi/ranks-times-threads
                        mpi/refuses-an-error-one-process-finds
-                       mpi/refuses-failure mpi/refuses-more-ranks-than-blocks mpi/refuses-bad-config
+                       mpi/failure-ranks-give-the-serial-history mpi/failure-crack-across-ranks
+                       mpi/refuses-checkpoints mpi/refuses-a-newton-method mpi/refuses-contact
+                       mpi/refuses-a-no-fail-zone-on-no-particle
+                       mpi/refuses-more-ranks-than-blocks mpi/refuses-bad-config
                        mpi/refuses-a-group-on-no-particle
                        PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 900)
 endif()

@@ -126,6 +126,28 @@ std::string describe_decomposition(const distributed::Communicator& comm,
   return out.str();
 }
 
+/// Broken bonds (pairs) with an end owned by this process, and those of them whose other end
+/// another process owns (counted at the end with the lower index in the whole order, so that a
+/// sum over the processes counts each once): where the damage lies against the cut.
+std::pair<std::int64_t, std::int64_t> broken_here_and_across(const Model& model) {
+  const auto& bonds = model.bonds;
+  const auto& global = model.global_index;
+  const std::size_t owned = model.particles.num_owned;
+  std::int64_t here = 0, across = 0;
+  for (std::size_t i = 0; i < owned; ++i)
+    for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
+      if (bonds.state[b] == bonds::kIntact) continue;
+      const auto j = static_cast<std::size_t>(bonds.neighbour[b]);
+      if (j >= owned) {
+        ++here;
+        if (global[i] < global[j]) ++across;
+      } else if (j > i) {
+        ++here;
+      }
+    }
+  return {here, across};
+}
+
 }  // namespace
 
 void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
@@ -172,6 +194,9 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
   }
   for (RunObserver* observer : request.observers) simulation.add_observer(*observer);
   const RunSummary summary = simulation.run();
+  const auto [broken_here, broken_across] = broken_here_and_across(model);
+  const auto broken_by_process = comm.gather_in_order({static_cast<double>(broken_here)});
+  const std::int64_t across_processes = comm.sum(broken_across);
 
   if (writer) {
     char line[256];
@@ -185,6 +210,19 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
         summary.peak_load, summary.peak_displacement, summary.initial_stiffness,
         static_cast<long long>(summary.broken_bonds));
     out << line << describe_decomposition(comm, part.layout);
+    if (model.scene.failure.enabled) {
+      out << "broken bonds with an end on each process:";
+      for (const double n : broken_by_process) out << " " << static_cast<long long>(n);
+      out << "; across a process boundary: " << across_processes << "\n";
+      std::snprintf(line, sizeof line,
+                    "process 0's messages: %lld ghost exchanges (%.2f s), %lld flag merges (%.2f "
+                    "s), %lld scalar reductions (%.2f s), block sums %.2f s\n",
+                    static_cast<long long>(comm.exchanges()), comm.exchange_seconds(),
+                    static_cast<long long>(comm.merges()), comm.merge_seconds(),
+                    static_cast<long long>(comm.reductions()), comm.reduction_seconds(),
+                    comm.block_sum_seconds());
+      out << line;
+    }
     out << "output: " << directory.string() << "\n";
   }
   return summary;

@@ -82,18 +82,25 @@ std::vector<double> Communicator::gather_in_order(const std::vector<double>& loc
 }
 
 std::int64_t Communicator::sum(std::int64_t value) const {
+  const double start = MPI_Wtime();
   std::int64_t total = 0;
   MPI_Allreduce(&value, &total, 1, MPI_INT64_T, MPI_SUM, comm_);
+  ++reductions_;
+  reduction_seconds_ += MPI_Wtime() - start;
   return total;
 }
 
 double Communicator::max(double value) const {
+  const double start = MPI_Wtime();
   double largest = 0;
   MPI_Allreduce(&value, &largest, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  ++reductions_;
+  reduction_seconds_ += MPI_Wtime() - start;
   return largest;
 }
 
 void Communicator::merge_ghost_flags(std::uint32_t* flags) const {
+  const double start = MPI_Wtime();
   // Back: every ghost segment to the process it came from (the exchange plan reversed, each
   // message under its forward tag), OR-ed there into the owned slice it copies.
   std::size_t total = 0;
@@ -124,6 +131,8 @@ void Communicator::merge_ghost_flags(std::uint32_t* flags) const {
     MPI_Isend(flags + t.first, as_count(t.count), MPI_UINT32_T, t.peer, t.tag, comm_,
               &requests_[k++]);
   MPI_Waitall(static_cast<int>(k), requests_.data(), MPI_STATUSES_IGNORE);
+  ++merges_;
+  merge_seconds_ += MPI_Wtime() - start;
 }
 
 void Communicator::settle(int kind, const std::string& message) const {

@@ -6,6 +6,10 @@ compare  run the scene with the single-process build (lpm-dr-serial) and with mp
          one in every column but wall_seconds, character for character (the columns print
          %.17g, which round-trips a double: the same text is the same bits), and summary.json
          must report the ranks, the threads and the serial particle and iteration counts.
+         --failure: the serial history must hold broken bonds and a cut-back (a row at a load
+         factor between two increments), so that the comparison covers the failure protocol;
+         --across: on every N >= 2 bonds must have broken across a process boundary and every
+         process must own an end of some broken bond (the closing report's count).
 refuse   run a bad scene on N processes: every process must exit 2, and one message (rank 0's)
          must name the field.
 """
@@ -14,6 +18,7 @@ import csv
 import json
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -52,6 +57,17 @@ def compare(args):
     serial_summary = json.loads((serial_dir / "summary.json").read_text())
     if len(serial) < 2:
         sys.exit(f"the serial run recorded {len(serial)} rows; the test needs a loaded history")
+    if args.failure:
+        column = {name: k for k, name in enumerate(header)}
+        increments = max(int(row[column["increment"]]) for row in serial)
+        broken = int(serial[-1][column["broken_bonds"]])
+        between = [row for row in serial
+                   if abs(float(row[column["load_factor"]]) * increments
+                          - round(float(row[column["load_factor"]]) * increments)) > 1e-9]
+        if broken == 0 or not between:
+            sys.exit(f"the serial run broke {broken} bonds and has {len(between)} rows between "
+                     "increments: the scene does not exercise the failure protocol")
+        print(f"serial: {broken} broken bonds, {len(between)} rows between increments (cut-backs)")
     failures = []
     for n in args.ranks:
         out = work / f"np{n}"
@@ -60,6 +76,18 @@ def compare(args):
         if r.returncode != 0:
             failures.append(f"-np {n}: exit {r.returncode}\n{r.stdout}\n{r.stderr}")
             continue
+        if args.across and n >= 2:
+            m = re.search(r"broken bonds with an end on each process:([ 0-9]+); across a process "
+                          r"boundary: (\d+)", r.stdout)
+            if not m:
+                failures.append(f"-np {n}: no broken-bond report in\n{r.stdout}")
+            else:
+                per_process, across = [int(x) for x in m.group(1).split()], int(m.group(2))
+                print(f"-np {n}: broken bonds with an end on each process {per_process}, "
+                      f"{across} across a process boundary")
+                if across == 0 or len(per_process) != n or min(per_process) == 0:
+                    failures.append(f"-np {n}: the damage does not cross the cut: "
+                                    f"{per_process}, {across} across")
         h, rows = history(out)
         if h != header:
             failures.append(f"-np {n}: header {h} != {header}")
@@ -130,6 +158,10 @@ def main():
     c.add_argument("--serial", required=True)
     c.add_argument("--ranks", type=int, nargs="+", default=[1, 2, 3])
     c.add_argument("--threads", type=int, default=1)
+    c.add_argument("--failure", action="store_true",
+                   help="require broken bonds and a cut-back in the serial history")
+    c.add_argument("--across", action="store_true",
+                   help="require broken bonds across a process boundary on N >= 2")
     f = sub.choices["refuse"]
     f.add_argument("--np", type=int, default=3)
     f.add_argument("--set", help="FIELD=JSON: change one field of the scene")

@@ -5,6 +5,7 @@
 // `mpi` tests (tests/distributed/compare_ranks.py).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <tuple>
@@ -70,11 +71,7 @@ lattice::ParticleStore store_of(const Setup& s, const distributed::SlabPartition
 
 // Global particle index of every entry of a process's store.
 std::vector<std::int64_t> global_of_local(const distributed::LocalLayout& l) {
-  std::vector<std::int64_t> g;
-  for (auto i = l.owned.begin; i < l.owned.end; ++i) g.push_back(i);
-  for (const auto& seg : l.ghosts)
-    for (auto i = seg.begin; i < seg.end; ++i) g.push_back(i);
-  return g;
+  return distributed::global_indices(l);
 }
 
 bool same_bits(double a, double b) {
@@ -116,6 +113,8 @@ TEST_CASE("a process's planes are the whole store's particles in the same order"
     const auto store = store_of(s, p, l);
     const auto global = global_of_local(l);
     REQUIRE(store.size() == global.size());
+    CHECK(std::is_sorted(global.begin(), global.begin() + l.owned.size()));
+    CHECK(global.front() == l.owned.begin);
     CHECK(store.num_owned == static_cast<std::size_t>(l.owned.size()));
     for (std::size_t k = 0; k < store.size(); ++k) {
       const auto g = static_cast<std::size_t>(global[k]);
@@ -231,5 +230,74 @@ TEST_CASE("the exchange plan fills every ghost once, from its owner") {
       for (std::size_t k = 0; k < values[static_cast<std::size_t>(r)].size(); ++k)
         CHECK(values[static_cast<std::size_t>(r)][k] ==
               static_cast<double>(global[static_cast<std::size_t>(r)][k]));
+  }
+}
+
+TEST_CASE("each process's part has the single-process critical stretches, scatter included") {
+  // The scene with a failure criterion, a 5 % scatter and a no-fail zone: every bond end stored by
+  // a process (owned rows and ghost rows alike) must get the whole lattice's value, bit for bit,
+  // which needs the scatter keyed by the whole order's indices, not the store's.
+  std::string json = scene_json();
+  const std::string material_end = R"("nu23": 0.30 })";
+  json.replace(json.find(material_end), material_end.size(),
+               R"("nu23": 0.30, "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3,
+                  "S12": 92.3} })");
+  json.insert(json.rfind('}'), R"(, "failure": {"scatter": 0.05, "seed": 3,
+                                    "no_fail": [{"box": [[40, 0, 0], [48, 16, 8]]}]})");
+  Setup s;
+  s.scene = config::parse_scene(json, "test.json");
+  std::vector<double> thickness;
+  std::vector<std::string> warnings;
+  for (const auto& ply : s.scene.plies) thickness.push_back(ply.thickness);
+  s.grid = lattice::make_grid(s.scene.radius, s.scene.length, s.scene.width, thickness, s.layers,
+                              warnings);
+  s.whole = app::build_model(s.scene);
+  REQUIRE(s.scene.failure.enabled);
+  const auto whole_critical = app::critical_stretches(s.whole);
+  const auto& wb = s.whole.bonds;
+  // The whole lattice's bond end of particle g in direction d.
+  auto whole_end = [&](std::size_t g, int d) {
+    for (std::uint32_t b = wb.row_begin[g]; b < wb.row_begin[g + 1]; ++b)
+      if (wb.direction[b] == d) return static_cast<std::int64_t>(b);
+    return std::int64_t{-1};
+  };
+  for (int processes = 1; processes <= 3; ++processes) {
+    CAPTURE(processes);
+    const auto p = partition_of(s, processes);
+    std::vector<std::int64_t> sizes(s.scene.groups.size(), 0);
+    for (int r = 0; r < processes; ++r) {
+      const auto owned = distributed::owned_members(
+          s.scene.groups, s.grid, store_of(s, p, distributed::local_layout(p, r)));
+      for (std::size_t g = 0; g < sizes.size(); ++g) sizes[g] += owned[g];
+    }
+    for (int r = 0; r < processes; ++r) {
+      CAPTURE(r);
+      const auto l = distributed::local_layout(p, r);
+      app::ModelPart part;
+      part.particles = [&](const lattice::Grid&, const std::vector<lattice::PlyLayers>&) {
+        return store_of(s, p, l);
+      };
+      part.boundary = [&](const lattice::Grid& g, const lattice::ParticleStore& particles) {
+        return distributed::make_boundary(s.scene.groups, g, particles, sizes);
+      };
+      auto local = app::build_model(s.scene, &part);
+      local.global_index = distributed::global_indices(l);
+      const auto critical = app::critical_stretches(local);
+      const auto& lb = local.bonds;
+      std::size_t compared = 0, differ = 0, scattered = 0;
+      for (std::size_t k = 0; k < local.particles.size(); ++k) {
+        const auto g = static_cast<std::size_t>(local.global_index[k]);
+        for (std::uint32_t b = lb.row_begin[k]; b < lb.row_begin[k + 1]; ++b) {
+          const auto w = whole_end(g, lb.direction[b]);
+          REQUIRE(w >= 0);
+          ++compared;
+          differ += !same_bits(critical[b], whole_critical[static_cast<std::size_t>(w)]);
+          scattered += critical[b] > 0 && critical[b] != whole_critical[0];
+        }
+      }
+      CHECK(compared == lb.num_bond_ends());
+      CHECK(scattered > compared / 4);  // the scatter is on (the last part holds the no-fail zone)
+      CHECK(differ == 0);
+    }
   }
 }

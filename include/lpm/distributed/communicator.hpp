@@ -40,6 +40,12 @@ class Communicator final : public core::Collective {
   std::int64_t exchanges() const { return exchanges_; }
   double exchange_seconds() const { return exchange_seconds_; }
   double block_sum_seconds() const { return block_sum_seconds_; }
+  /// The failure protocol's traffic (failure/shared_lattice.hpp): flag merges and scalar
+  /// reductions (sum, max) so far, and the seconds in them (waiting included).
+  std::int64_t merges() const { return merges_; }
+  double merge_seconds() const { return merge_seconds_; }
+  std::int64_t reductions() const { return reductions_; }
+  double reduction_seconds() const { return reduction_seconds_; }
 
   /// Run `work` on every process and agree on its outcome: if it threw an InputError or a
   /// RunError on any process, every process throws the same (the error of the lowest such rank,
@@ -86,6 +92,8 @@ class Communicator final : public core::Collective {
   mutable std::vector<std::uint32_t> returned_;  // merge_ghost_flags: the ghosts sent back
   mutable std::int64_t exchanges_ = 0;
   mutable double exchange_seconds_ = 0, block_sum_seconds_ = 0;
+  mutable std::int64_t merges_ = 0, reductions_ = 0;
+  mutable double merge_seconds_ = 0, reduction_seconds_ = 0;
 };
 
 }  // namespace lpm::distributed
