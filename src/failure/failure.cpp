@@ -101,8 +101,12 @@ std::vector<double> critical_stretches(const bonds::BondTable& bonds,
               : table[particle_ply[i] * bonds::kNumDirections + d];
       if (cov > 0 && s > 0) {
         // Key the draw by the bond (lower particle index + its direction), the same at both ends.
-        const std::uint64_t lo = std::min(i, j);
-        const int dir_lo = i < j ? d : bonds::opposite(d);
+        const std::uint64_t gi =
+            in.global_index ? static_cast<std::uint64_t>(in.global_index[i]) : i;
+        const std::uint64_t gj =
+            in.global_index ? static_cast<std::uint64_t>(in.global_index[j]) : j;
+        const std::uint64_t lo = std::min(gi, gj);
+        const int dir_lo = gi < gj ? d : bonds::opposite(d);
         const double factor =
             std::clamp(1.0 + cov * hashed_normal(in.seed, lo * 18 + dir_lo), 0.2, 1.8);
         s *= factor;
@@ -197,20 +201,17 @@ std::size_t cluster_mechanism(const bonds::BondTable& bonds, const loading::Boun
   };
   if (!weak(seed)) return 0;
   std::vector<std::size_t> window{seed};
+  for (std::uint32_t b = bonds.row_begin[seed]; b < bonds.row_begin[seed + 1]; ++b) {
+    const auto j = static_cast<std::size_t>(bonds.neighbour[b]);
+    if (bonds.state[b] == bonds::kIntact && weak(j)) window.push_back(j);
+  }
   auto slot = [&](std::size_t j) {
     const auto it = std::find(window.begin(), window.end(), j);
     return it == window.end() ? -1 : static_cast<int>(it - window.begin());
   };
-  for (std::size_t k = 0; k < window.size() && window.size() < kClusterWindow; ++k)
-    for (std::uint32_t b = bonds.row_begin[window[k]]; b < bonds.row_begin[window[k] + 1]; ++b) {
-      const auto j = static_cast<std::size_t>(bonds.neighbour[b]);
-      if (bonds.state[b] != bonds::kIntact || slot(j) >= 0 || !weak(j)) continue;
-      window.push_back(j);
-      if (window.size() == kClusterWindow) break;
-    }
   // Compatibility matrix: one row per intact bond touching the window, d · (u_j − u_i) with the
   // bond's integer lattice offset d (a row's scale does not change the rank), outside DOFs fixed.
-  // Its entries are small integers, so the pivoted LU decides the rank without ambiguity.
+  // Its entries are small integers, so the fully pivoted LU decides the rank without ambiguity.
   std::vector<std::array<int, 5>> rows;  // column of i, column of j (-1: fixed), d
   for (std::size_t k = 0; k < window.size(); ++k)
     for (std::uint32_t b = bonds.row_begin[window[k]]; b < bonds.row_begin[window[k] + 1]; ++b) {
@@ -224,9 +225,9 @@ std::size_t cluster_mechanism(const bonds::BondTable& bonds, const loading::Boun
   Eigen::MatrixXd compat = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), cols);
   for (std::size_t r = 0; r < rows.size(); ++r)
     for (int a = 0; a < 3; ++a) {
-      compat(static_cast<Eigen::Index>(r), 3 * rows[r][0] + a) = -rows[r][2 + a];
-      if (rows[r][1] >= 0)
-        compat(static_cast<Eigen::Index>(r), 3 * rows[r][1] + a) = rows[r][2 + a];
+      const auto row = static_cast<Eigen::Index>(r);
+      compat(row, 3 * rows[r][0] + a) = -rows[r][2 + a];
+      if (rows[r][1] >= 0) compat(row, 3 * rows[r][1] + a) = rows[r][2 + a];
     }
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(compat);
   if (lu.rank() == cols) return 0;
@@ -245,11 +246,33 @@ std::size_t cluster_mechanism(const bonds::BondTable& bonds, const loading::Boun
   return added;
 }
 
+std::vector<std::size_t> cluster_mechanisms(const bonds::BondTable& bonds,
+                                            const loading::Boundary& boundary,
+                                            const std::vector<std::size_t>& seeds) {
+  std::vector<std::size_t> found;
+  for (const std::size_t s : seeds)
+    if (!std::binary_search(found.begin(), found.end(), s))
+      cluster_mechanism(bonds, boundary, s, found);
+  return found;
+}
+
+std::int64_t break_all_bonds(bonds::BondTable& bonds, const std::vector<std::size_t>& particles) {
+  std::int64_t broken = 0;
+  for (const std::size_t i : particles)
+    for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
+      if (bonds.state[b] != bonds::kIntact) continue;
+      bonds.state[b] = bonds::kBroken;
+      bonds.state[bonds.mate(b)] = bonds::kBroken;
+      ++broken;
+    }
+  return broken;
+}
+
 std::vector<std::size_t> changed_particles(const bonds::BondTable& bonds,
-                                           const std::vector<std::uint8_t>& state_before) {
+                                           const std::vector<std::uint8_t>& state_before,
+                                           std::size_t count) {
   std::vector<std::size_t> changed;
-  const std::size_t n = bonds.row_begin.size() - 1;
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < count; ++i)
     for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
       if (bonds.state[b] != state_before[b]) {
         changed.push_back(i);
@@ -260,36 +283,22 @@ std::vector<std::size_t> changed_particles(const bonds::BondTable& bonds,
 
 std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary,
                                const std::vector<std::uint8_t>& state_before) {
+  const std::size_t n = bonds.row_begin.size() - 1;
   std::int64_t broken = 0;
-  std::vector<std::size_t> seeds = changed_particles(bonds, state_before);
+  std::vector<std::size_t> seeds = changed_particles(bonds, state_before, n);
   std::vector<std::uint8_t> snapshot;
-  std::vector<std::size_t> found;
-  std::vector<std::uint8_t> in_found(bonds.row_begin.size() - 1, 0);
   for (;;) {
     snapshot = bonds.state;
     broken += remove_mechanisms(bonds, boundary);
-    const auto planar = changed_particles(bonds, snapshot);
+    const auto planar = changed_particles(bonds, snapshot, n);
     std::vector<std::size_t> merged;
     std::set_union(seeds.begin(), seeds.end(), planar.begin(), planar.end(),
                    std::back_inserter(merged));
-    found.clear();
-    for (const std::size_t s : merged)
-      if (!std::binary_search(found.begin(), found.end(), s))
-        cluster_mechanism(bonds, boundary, s, found);
+    const auto found = cluster_mechanisms(bonds, boundary, merged);
     if (found.empty()) return broken;
     snapshot = bonds.state;
-    for (const std::size_t i : found) in_found[i] = 1;
-    for (const std::size_t i : found)
-      for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
-        if (bonds.state[b] != bonds::kIntact ||
-            in_found[static_cast<std::size_t>(bonds.neighbour[b])])
-          continue;
-        bonds.state[b] = bonds::kBroken;
-        bonds.state[bonds.mate(b)] = bonds::kBroken;
-        ++broken;
-      }
-    for (const std::size_t i : found) in_found[i] = 0;
-    seeds = changed_particles(bonds, snapshot);
+    broken += break_all_bonds(bonds, found);
+    seeds = changed_particles(bonds, snapshot, n);
   }
 }
 
@@ -332,13 +341,14 @@ std::int64_t sever_diagonals(bonds::BondTable& bonds, std::size_t i, int axis, i
 }
 }  // namespace
 
-BreakResult BondBreaker::break_batch(bonds::BondTable& bonds, double fraction, bool cleave) {
+BreakResult BondBreaker::break_batch(bonds::BondTable& bonds, double fraction, bool cleave,
+                                     std::size_t rows) {
   BreakResult r;
   r.max_ratio = last_max_;
   if (last_max_ < 1.0) return r;
   // Bonds within the fraction of the most critical one; ties (symmetric lattices) break together.
   const double threshold = std::max(1.0, fraction * last_max_ * (1.0 - 1e-12));
-  const std::size_t n = bonds.row_begin.size() - 1;
+  const std::size_t n = std::min(rows, bonds.row_begin.size() - 1);
   for (std::size_t i = 0; i < n; ++i) {
     for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
       if (bonds.state[b] != bonds::kIntact) continue;

@@ -600,7 +600,7 @@ TEST_CASE(
 
 TEST_CASE(
     "a pair of particles that can translate together without stretching a bond is a cluster "
-    "mechanism: the per-particle rule keeps it, the cluster rule cuts it loose; rigid windows "
+    "mechanism: the per-particle rule keeps it, the cluster rule removes it; rigid windows "
     "and unchanged bonds find nothing (docs/solvers.md)") {
   auto model = lpm::app::build_model(lpm::config::parse_scene(
       coupon(0.0625, 1.0, 0.5, {{0, 0.5}}, 0.001, 1).dump(), "cluster_mechanisms.json"));
@@ -646,8 +646,7 @@ TEST_CASE(
 
   // Nothing changed since `state_before`: no seeds, nothing removed (the rule looks where bonds
   // broke). From the intact lattice: the per-particle rule keeps the pair, the cluster rule
-  // breaks its 16 bonds to the outside, which leaves i and j on one line, so the next round's
-  // per-particle rule takes i–j too: both loose.
+  // breaks all 17 of its bonds (16 to the outside and i–j): both loose.
   auto before_removal = bonds.state;
   CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary, before_removal) == 0);
   CHECK(lpm::failure::remove_mechanisms(bonds, model.boundary) == 0);

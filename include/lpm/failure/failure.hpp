@@ -38,6 +38,9 @@ struct FailureInputs {
   double radius = 0;
   double scatter = 0;  // coefficient of variation
   std::uint64_t seed = 1;
+  // A distributed run's part: each stored particle's index in the whole lattice's order, which
+  // keys the scatter (the same draw per bond on any number of processes); null: the store's own.
+  const std::int64_t* global_index = nullptr;
 };
 
 /// Damage group of bond end b at particle i: interface if it joins two plies, else by its family
@@ -85,32 +88,40 @@ bool is_mechanism(const bonds::BondTable& bonds, std::size_t i);
 /// Particles of a cluster mechanism may keep at most this many intact bonds (half of the 18
 /// directions: an edge particle of an intact box keeps 9).
 inline constexpr int kClusterWeakBonds = 9;
-/// The cluster test looks at up to this many particles around each seed.
-inline constexpr std::size_t kClusterWindow = 24;
 
 /// The particles that can move without stretching any intact bond (the kernel of the linearised
-/// bond elongations, docs/solvers.md "Cluster mechanisms") within a window of weakly bonded
-/// particles around `seed`: the window is the seed and the particles reached from it through
-/// intact bonds among particles with at most kClusterWeakBonds intact bonds and no prescribed DOF
-/// (breadth first, in bond order, at most kClusterWindow), everything outside held fixed. Holding
-/// the outside fixed makes the test sound for any window: a motion found here, extended by zero,
-/// moves the whole lattice without stretching a bond. Empty when the window is rigid (or the seed
-/// is not weak). Appends to `members` (sorted, no duplicates) and returns how many it added.
+/// bond elongations, docs/solvers.md "Cluster mechanisms") within the window of `seed`: the seed
+/// and its intact-bond neighbours, those of them that have at most kClusterWeakBonds intact bonds
+/// and no prescribed DOF, everything else held fixed. Holding the rest fixed makes the test sound:
+/// a motion found here, extended by zero, moves the whole lattice without stretching a bond. The
+/// window needs only the rows of the seed and its neighbours (complete for an owned particle's
+/// neighbours in a distributed run too). Nothing when the window is rigid or the seed is not weak.
+/// Merges into `members` (sorted, no duplicates) and returns how many it added.
 std::size_t cluster_mechanism(const bonds::BondTable& bonds, const loading::Boundary& boundary,
                               std::size_t seed, std::vector<std::size_t>& members);
 
-/// Particles with a bond whose state differs from `state_before` (ascending).
-std::vector<std::size_t> changed_particles(const bonds::BondTable& bonds,
-                                           const std::vector<std::uint8_t>& state_before);
+/// The union of cluster_mechanism over `seeds` (sorted).
+std::vector<std::size_t> cluster_mechanisms(const bonds::BondTable& bonds,
+                                            const loading::Boundary& boundary,
+                                            const std::vector<std::size_t>& seeds);
 
-/// remove_mechanisms, then the cluster rule: every window (cluster_mechanism) around a particle
-/// whose bonds changed since `state_before` that can move without stretching a bond loses its
-/// bonds to the particles outside that motion, so it is cut loose as a fragment (and frozen as
-/// one). Rounds (per-particle rule, then the clusters around the particles the last round
-/// changed) repeat until neither finds anything; each round finds first, then breaks, so the
-/// result does not depend on the order. A new mechanism always has a particle whose bonds changed
-/// (else it was one before), so seeding from them finds what a scan of every particle would,
-/// within the window's size. Returns the number of bonds (pairs) broken.
+/// Break every intact bond (both ends) of the given particles; returns the pairs broken.
+std::int64_t break_all_bonds(bonds::BondTable& bonds, const std::vector<std::size_t>& particles);
+
+/// Particles among the first `count` with a bond whose state differs from `state_before`
+/// (ascending).
+std::vector<std::size_t> changed_particles(const bonds::BondTable& bonds,
+                                           const std::vector<std::uint8_t>& state_before,
+                                           std::size_t count);
+
+/// remove_mechanisms, then the cluster rule: around every particle whose bonds changed since
+/// `state_before`, the particles of a window that can move without stretching a bond
+/// (cluster_mechanism) lose all their bonds, like planar particles, and are frozen as detached.
+/// Rounds (the per-particle rule, then the windows around the particles the last round changed)
+/// repeat until neither finds anything; each round finds first, then breaks, so the result does
+/// not depend on the order. A new mechanism always has a particle whose bonds changed (else it was
+/// one before), so seeding from them finds what a scan of every particle would, within the
+/// window's reach. Returns the number of bonds (pairs) broken.
 std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary,
                                const std::vector<std::uint8_t>& state_before);
 
@@ -131,7 +142,13 @@ class BondBreaker {
   /// diagonals of i and of j that cross the same mid-plane: the crack face it opens cuts them.
   /// Without it, a uniform field breaks the axial bonds everywhere while the much stronger
   /// diagonals keep carrying load (diffuse softening instead of a crack).
-  BreakResult break_batch(bonds::BondTable& bonds, double fraction, bool cleave);
+  /// `rows`: only the bonds of the first `rows` particles are decided (a distributed run's owned
+  /// ones, failure/shared_lattice.hpp); their mate ends are written wherever they are.
+  BreakResult break_batch(bonds::BondTable& bonds, double fraction, bool cleave,
+                          std::size_t rows = SIZE_MAX);
+  /// A distributed run (failure/shared_lattice.hpp): the largest ratio over every process, in
+  /// place of this process's, for break_batch.
+  void set_max_ratio(double largest) { last_max_ = largest; }
 
  private:
   std::vector<double> ratio_;
