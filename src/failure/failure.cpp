@@ -164,23 +164,21 @@ bool is_mechanism(const bonds::BondTable& bonds, std::size_t i) {
   return det == 0;
 }
 
+std::vector<std::size_t> planar_particles(const bonds::BondTable& bonds,
+                                          const loading::Boundary& boundary, std::size_t count) {
+  std::vector<std::size_t> found;
+  for (std::size_t i = 0; i < count; ++i)
+    if (!loading::has_prescribed_dof(boundary, i) && is_mechanism(bonds, i)) found.push_back(i);
+  return found;
+}
+
 std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary& boundary) {
   const std::size_t n = bonds.row_begin.size() - 1;
   std::int64_t broken = 0;
-  std::vector<std::size_t> found;
   for (;;) {
-    found.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!loading::has_prescribed_dof(boundary, i) && is_mechanism(bonds, i)) found.push_back(i);
-    }
+    const auto found = planar_particles(bonds, boundary, n);
     if (found.empty()) return broken;
-    for (const std::size_t i : found)
-      for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b) {
-        if (bonds.state[b] != bonds::kIntact) continue;
-        bonds.state[b] = bonds::kBroken;
-        bonds.state[bonds.mate(b)] = bonds::kBroken;
-        ++broken;
-      }
+    broken += break_all_bonds(bonds, found);
   }
 }
 

@@ -94,9 +94,7 @@ std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary&
     for (;;) {
       // One round of the per-particle rule: every mechanism found first, then their bonds
       // broken (the owned ones here; their rows are complete and agree after the last merge).
-      found.clear();
-      for (std::size_t i = 0; i < shared.num_owned; ++i)
-        if (!loading::has_prescribed_dof(boundary, i) && is_mechanism(bonds, i)) found.push_back(i);
+      found = planar_particles(bonds, boundary, shared.num_owned);
       if (shared.collective->sum(static_cast<std::int64_t>(found.size())) == 0) break;
       break_all_bonds(bonds, found);
       merge_bond_states(bonds, shared);

@@ -85,6 +85,11 @@ std::int64_t remove_mechanisms(bonds::BondTable& bonds, const loading::Boundary&
 /// True if the intact bonds of particle i do not span three dimensions (and it has some).
 bool is_mechanism(const bonds::BondTable& bonds, std::size_t i);
 
+/// The particles among the first `count` without a prescribed DOF for which is_mechanism holds
+/// (ascending): one round of remove_mechanisms.
+std::vector<std::size_t> planar_particles(const bonds::BondTable& bonds,
+                                          const loading::Boundary& boundary, std::size_t count);
+
 /// Particles of a cluster mechanism may keep at most this many intact bonds (half of the 18
 /// directions: an edge particle of an intact box keeps 9).
 inline constexpr int kClusterWeakBonds = 9;
