@@ -508,6 +508,11 @@ void break_pair(lpm::bonds::BondTable& bonds, std::uint32_t b) {
 std::int32_t offset_z(const lpm::bonds::BondTable& bonds, std::uint32_t b) {
   return lpm::bonds::kDirections[bonds.direction[b]].dz;
 }
+// The small cross-ply coupon both mechanism tests break bonds in by hand.
+lpm::app::Model mechanism_coupon(const char* name) {
+  return lpm::app::build_model(
+      lpm::config::parse_scene(coupon(0.0625, 1.0, 0.5, {{0, 0.5}}, 0.001, 1).dump(), name));
+}
 int intact_bonds(const lpm::bonds::BondTable& bonds, std::size_t i) {
   int n = 0;
   for (std::uint32_t b = bonds.row_begin[i]; b < bonds.row_begin[i + 1]; ++b)
@@ -520,8 +525,7 @@ TEST_CASE(
     "a particle whose intact bonds lie in one plane is a mechanism and loses them; one bond out "
     "of the plane keeps it, both ends of a last out-of-plane bond go, supported particles stay "
     "(docs/solvers.md)") {
-  auto model = lpm::app::build_model(lpm::config::parse_scene(
-      coupon(0.0625, 1.0, 0.5, {{0, 0.5}}, 0.001, 1).dump(), "mechanisms.json"));
+  auto model = mechanism_coupon("mechanisms.json");
   auto& bonds = model.bonds;
   const auto fresh = bonds.state;
   const std::size_t i = interior_particle(bonds);
@@ -602,8 +606,7 @@ TEST_CASE(
     "a pair of particles that can translate together without stretching a bond is a cluster "
     "mechanism: the per-particle rule keeps it, the cluster rule removes it; rigid windows "
     "and unchanged bonds find nothing (docs/solvers.md)") {
-  auto model = lpm::app::build_model(lpm::config::parse_scene(
-      coupon(0.0625, 1.0, 0.5, {{0, 0.5}}, 0.001, 1).dump(), "cluster_mechanisms.json"));
+  auto model = mechanism_coupon("cluster_mechanisms.json");
   auto& bonds = model.bonds;
   const auto fresh = bonds.state;
   const std::size_t n = model.particles.size();
