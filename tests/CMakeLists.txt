@@ -24,7 +24,7 @@ endforeach()
 
 # The failure suite with each explicitly chosen method (its scenes use the default, auto, in the
 # runs above): long, not in CI (tools/test-long runs them).
-set(LPM_LONG_TEST_METHODS adr newton-pcg newton-factor)
+set(LPM_LONG_TEST_METHODS adr newton-pcg newton-factor newton-factor+local)
 if(LPM_WITH_HYPRE)
   list(APPEND LPM_LONG_TEST_METHODS newton-amg)
 endif()

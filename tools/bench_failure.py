@@ -15,6 +15,9 @@ per-step CG iterations of the Newton methods (docs/solvers.md, diagnostics). --c
 that scene instead of the family member (its failure, loading and solver blocks are kept; the
 method and the output directory are replaced).
 
+A method "M+local" runs M with local re-equilibration of the failure rows (solver.local, its
+defaults), "M+local2" with 2 hops; plain "M" turns it off even where --config's scene has it.
+
 Usage: tools/bench_failure.py [--sizes 1,2,3] [--methods adr,newton-factor] [--cap SECONDS]
                               [--threads 2] [--out bench/results/failure_family.json] [--plot PNG]
                               [--together] [--trace] [--config FILE]
@@ -66,13 +69,21 @@ def scene(n, method, out_dir):
 def start_one(binary, n, method, threads, work, trace, config):
     out_dir = os.path.join(work, f"n{n}_{method}")
     cfg = out_dir + ".json"
+    # "METHOD+local": METHOD with local re-equilibration of the failure rows (solver.local with
+    # its defaults, docs/solvers.md); "METHOD+localH": with H hops.
+    base, _, local = method.partition("+")
     if config:
         with open(config) as f:  # the configs start with // comment lines
             sc = json.loads("".join(l for l in f if not l.lstrip().startswith("//")))
-        sc.setdefault("solver", {})["method"] = method
+        sc.setdefault("solver", {})["method"] = base
         sc.setdefault("output", {})["directory"] = out_dir
     else:
-        sc = scene(n, method, out_dir)
+        sc = scene(n, base, out_dir)
+    if local:
+        hops = local[len("local"):]
+        sc["solver"]["local"] = {"hops": int(hops)} if hops else {}
+    elif "local" in sc.get("solver", {}):
+        sc["solver"]["local"] = {"enabled": False}
     with open(cfg, "w") as f:
         json.dump(sc, f)
     env = dict(os.environ, OMP_WAIT_POLICY="passive")

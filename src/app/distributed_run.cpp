@@ -29,6 +29,8 @@ void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest
                                 std::string(config::solver_method_name(scene.solver.method)) +
                                 "\"");
   if (scene.contact) refuse("lattice.contact", "crack-face contact");
+  if (scene.solver.local.given && scene.solver.local.enabled)
+    refuse("solver.local", "local re-equilibration (on by default in a single process)");
   if (scene.output.vtk_every > 0)
     refuse("output.vtk_every", "VTK output (set it to 0); the .pvtu writer");
   if (scene.output.checkpoint_every > 0)

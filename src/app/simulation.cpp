@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <type_traits>
@@ -155,6 +156,16 @@ Simulation::Simulation(Model& model, RunOptions options)
     if (loaded_group_ >= 0) break;
   }
   if (options_.collective) solver_->equilibrium().set_collective(options_.collective);
+  // Not in a distributed run (its region would reach ghosts; distributed_run refuses it when the
+  // scene asks for it).
+  if (model.scene.failure.enabled && model.scene.solver.local.enabled && !options_.collective) {
+    const auto& spec = model.scene.solver.local;
+    local_settings_.hops = spec.hops;
+    local_settings_.growths = spec.growths;
+    local_settings_.max_fraction = spec.max_fraction;
+    local_settings_.reduction = spec.reduction;
+    local_ = std::make_unique<solver::LocalRelaxation>(solver_->equilibrium());
+  }
   tty_ = ::isatty(STDERR_FILENO) != 0;
   solver_->on_message = [this](const std::string& text) {
     if (options_.quiet) return;
@@ -425,12 +436,40 @@ bool Simulation::relax_and_record(double lambda_target, const solver::Relaxation
         << "); raise solver.max_iterations or use more increments";
     fail_step(msg.str());
   }
-  state_.total_iterations += stats.iterations;
+  const std::int64_t iterations = stats.iterations + pending_local_iterations_;
+  pending_local_iterations_ = 0;
+  state_.total_iterations += iterations;
   const double residual = stats.residual / stats.reference;
-  record_row(measure(state_.increment, lambda_target, stats.iterations, residual, broken_now));
+  record_row(measure(state_.increment, lambda_target, iterations, residual, broken_now));
   for (auto* observer : observers_) observer->row_recorded(*this, kind);
   progress_line(lambda_target, stats.iterations, residual, true);
   return true;
+}
+
+void Simulation::relax_locally(double lambda_target, const solver::RelaxationSettings& settings) {
+  const auto seeds =
+      failure::changed_particles(model_.bonds, row_bond_state_, model_.particles.num_owned);
+  const auto stats =
+      local_->relax(state_.displacement, lambda_target, seeds, settings, local_settings_);
+  // The residual tests and the region's Newton and CG steps; the solver's relax() that follows
+  // counts its own.
+  pending_local_iterations_ = stats.global_evaluations + stats.newton_steps + stats.cg_iterations;
+  auto& totals = local_totals_;
+  ++totals.rows;
+  totals.settled += stats.converged ? 1 : 0;
+  totals.cg_iterations += stats.cg_iterations;
+  totals.work += stats.work;
+  totals.region_particles += static_cast<double>(stats.region_particles);
+  totals.largest_region = std::max(totals.largest_region, stats.region_particles);
+  if (std::getenv("LPM_DEBUG_LOCAL"))  // docs/solvers.md, "Local re-equilibration"
+    std::fprintf(stderr,
+                 "[local] seeds %zu regions %d particles %zu newton %lld cg %lld work %.3f "
+                 "residual %.3e -> %.3e (tol %.1e) %s\n",
+                 seeds.size(), stats.regions, stats.region_particles,
+                 static_cast<long long>(stats.newton_steps),
+                 static_cast<long long>(stats.cg_iterations), stats.work,
+                 stats.start_residual / stats.reference, stats.residual / stats.reference,
+                 settings.tolerance, stats.converged ? "settled" : "global");
 }
 
 Simulation::Outcome Simulation::break_cascade(double lambda_target,
@@ -450,7 +489,7 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
     // Too many re-equilibrations in one step: retry with a smaller step.
     if (rebalances >= failure.max_rebalances && allow_cut) return Outcome::cut_back;
     const double energy_before = state_.history.back().strain_energy;
-    if (failure.remove_mechanisms) row_bond_state_ = model_.bonds.state;
+    if (failure.remove_mechanisms || local_) row_bond_state_ = model_.bonds.state;
     auto result = failure::break_batch(breaker_, model_.bonds, failure.batch_fraction,
                                        failure.cleave, shared_);
     if (failure.remove_mechanisms)
@@ -464,6 +503,7 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
         forces::strain_energy(view, u.data(), shell_scratch_.data(), options_.collective);
     state_.released_energy += energy_before - energy_after;
     settings.early_exit = post_peak_exit(history_mark_);
+    if (local_) relax_locally(lambda_target, settings);
     if (!relax_and_record(lambda_target, settings, result.broken, RowKind::failure))
       return Outcome::interrupted;
     ++rebalances;
@@ -589,6 +629,19 @@ RunSummary Simulation::run() {
       }
     }
     if (tty_ && !options_.quiet) std::fprintf(stderr, "\n");
+    if (local_ && !options_.quiet && local_totals_.rows > 0) {
+      const auto& t = local_totals_;
+      const double rows = static_cast<double>(t.rows);
+      std::fprintf(
+          stderr,
+          "local re-equilibration: %lld failure rows, %lld settled by it alone; mean "
+          "region %.0f particles (%.2f %% of the lattice), largest %zu; local work %.1f "
+          "lattice passes (%.2f per row)\n",
+          static_cast<long long>(t.rows), static_cast<long long>(t.settled),
+          t.region_particles / rows,
+          100.0 * t.region_particles / rows / static_cast<double>(model_.particles.num_owned),
+          t.largest_region, t.work, t.work / rows);
+    }
 
     RunSummary summary = summarize();
     summary.stopped_by_signal = stopped_by_signal;

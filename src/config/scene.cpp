@@ -590,6 +590,19 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
       solver.fail("tolerance", "a relative tolerance below 1 (e.g. 1e-6)");
     scene.solver.max_iterations =
         solver.integer("max_iterations", scene.solver.max_iterations, 1, std::int64_t{1} << 50);
+    if (solver.has("local")) {
+      JsonObject local = solver.object("local");
+      auto& spec = scene.solver.local;
+      spec.given = true;
+      spec.enabled = local.boolean("enabled", true);
+      spec.hops = static_cast<int>(local.integer("hops", spec.hops, 1, 1000));
+      spec.growths = static_cast<int>(local.integer("growths", spec.growths, 0, 20));
+      spec.max_fraction = local.positive("max_fraction", spec.max_fraction);
+      if (spec.max_fraction > 1.0) local.fail("max_fraction", "a share of the particles in (0, 1]");
+      spec.reduction = local.positive("reduction", spec.reduction);
+      if (spec.reduction >= 1.0) local.fail("reduction", "a factor below 1 (e.g. 0.05)");
+      local.finish();
+    }
     solver.finish();
   }
 

@@ -129,16 +129,29 @@ DirectionTable direction_table(const bonds::BondConstants& c) {
   return t;
 }
 
+// `Particles` maps the loop index to a particle: AllParticles (every particle of the view) or
+// ParticleList (a subset, for local re-equilibration, solver/local.hpp).
+struct AllParticles {
+  std::size_t count;
+  std::size_t size() const { return count; }
+  std::size_t operator[](std::size_t k) const { return k; }
+};
+struct ParticleList {
+  std::span<const std::int32_t> list;
+  std::size_t size() const { return list.size(); }
+  std::size_t operator[](std::size_t k) const { return static_cast<std::size_t>(list[k]); }
+};
+
 // Per particle and shell: Σ h_b and Σ T_b h_b over intact bonds, where h_b = half_of(i, b) is the
 // half elongation (pass 1) or its directional derivative (pass 1 of the tangent).
-template <class HalfOf>
-void accumulate_shell_sums(const LatticeView& v, const DirectionTable& dt, double* sums,
-                           HalfOf&& half_of) {
-  const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
+template <class Particles, class HalfOf>
+void accumulate_shell_sums(const LatticeView& v, const Particles& particles,
+                           const DirectionTable& dt, double* sums, HalfOf&& half_of) {
+  const auto n = static_cast<std::ptrdiff_t>(particles.size());
   const double* T = v.constants->T.data();
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
+    const std::size_t i = particles[static_cast<std::size_t>(ii)];
     double acc[kShellSumStride] = {0, 0, 0, 0};
     const double* Ti = T + static_cast<std::size_t>(v.ply[i]) * kNumDirections;
     const std::uint32_t end = v.row_begin[i + 1];
@@ -272,10 +285,12 @@ void force_pass(const LatticeView& v, const double* u, const double* sums, doubl
 // Pass 1 written out (not through accumulate_shell_sums' callback): with the view's arrays in
 // restrict-qualified locals the compiler keeps them in registers instead of reloading them through
 // the closure after every store to the accumulators.
-template <Faces Rule>
-void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* __restrict sums) {
+
+template <Faces Rule, class Particles>
+void shell_sums_pass(const LatticeView& v, const Particles& particles, const double* __restrict u,
+                     double* __restrict sums) {
   const DirectionTable dt = direction_table(*v.constants);
-  const auto n = static_cast<std::ptrdiff_t>(shell_sum_count(v));
+  const auto n = static_cast<std::ptrdiff_t>(particles.size());
   const double* __restrict T = v.constants->T.data();
   const std::uint32_t* __restrict row_begin = v.row_begin;
   const std::int32_t* __restrict neighbour = v.neighbour;
@@ -287,7 +302,7 @@ void shell_sums_pass(const LatticeView& v, const double* __restrict u, double* _
   const double* __restrict ghost_sum_weight = v.ghosts ? v.ghosts->sum_weight.data() : nullptr;
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
+    const std::size_t i = particles[static_cast<std::size_t>(ii)];
     const double* __restrict Ti = T + static_cast<std::size_t>(ply[i]) * kNumDirections;
     const double uix = u[3 * i], uiy = u[3 * i + 1], uiz = u[3 * i + 2];
     double acc[kShellSumStride] = {0, 0, 0, 0};
@@ -313,7 +328,7 @@ template <Faces Rule>
 void both_passes_for(const LatticeView& v, const double* u, double* sums, double* f,
                      const BlockEpilogue* epilogue, bool zero_sums) {
   if (v.constants->nonlocal) {
-    shell_sums_pass<Rule>(v, u, sums);
+    shell_sums_pass<Rule>(v, AllParticles{shell_sum_count(v)}, u, sums);
     force_pass<true, Rule>(v, u, sums, f, epilogue);
   } else {
     // Every T is zero (Cauchy material): W = 0 and S never multiplies anything, so pass 1 is
@@ -336,12 +351,13 @@ void both_passes(const LatticeView& v, const double* u, double* sums, double* f,
 }  // namespace
 
 void compute_shell_sums(const LatticeView& v, const double* u, double* sums) {
+  const AllParticles all{shell_sum_count(v)};
   if (v.weight)
-    shell_sums_pass<Faces::twin>(v, u, sums);
+    shell_sums_pass<Faces::twin>(v, all, u, sums);
   else if (v.ghosts)
-    shell_sums_pass<Faces::mirror>(v, u, sums);
+    shell_sums_pass<Faces::mirror>(v, all, u, sums);
   else
-    shell_sums_pass<Faces::none>(v, u, sums);
+    shell_sums_pass<Faces::none>(v, all, u, sums);
 }
 
 void compute_internal_forces(const LatticeView& v, const double* u, const double* sums, double* f) {
@@ -426,19 +442,24 @@ void virial_stress(const LatticeView& v, const double* u, const double* sums, do
   }
 }
 
-void apply_tangent(const LatticeView& v, const double* u, const double* sums, const double* p,
-                   double* dsums, double* out, GeometricTerm geometric) {
+namespace {
+// The tangent product's two passes over index sets: pass 1' over `sum_particles`, pass 2' over
+// `force_particles` (all particles, or a region and its ring for local re-equilibration).
+template <class SumParticles, class ForceParticles>
+void tangent_passes(const LatticeView& v, const SumParticles& sum_particles,
+                    const ForceParticles& force_particles, const double* u, const double* sums,
+                    const double* p, double* dsums, double* out, GeometricTerm geometric) {
   const bool tension_only = geometric == GeometricTerm::tension_only;
-  const auto n = static_cast<std::ptrdiff_t>(v.num_particles);
+  const auto n = static_cast<std::ptrdiff_t>(force_particles.size());
   const auto& c = *v.constants;
   // Pass 1': directional derivatives of S and W.
-  accumulate_shell_sums(v, direction_table(c), dsums, [&](std::size_t i, std::uint32_t b, int) {
-    return directional_half(v, i, b, u, p);
-  });
+  accumulate_shell_sums(
+      v, sum_particles, direction_table(c), dsums,
+      [&](std::size_t i, std::uint32_t b, int) { return directional_half(v, i, b, u, p); });
   // Pass 2': dF along e plus the rotation of e (geometric stiffness).
 #pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
+    const std::size_t i = force_particles[static_cast<std::size_t>(ii)];
     double fx = 0, fy = 0, fz = 0;
     for (std::uint32_t b = v.row_begin[i]; b < v.row_begin[i + 1]; ++b) {
       if (v.state[b] != kIntact) continue;
@@ -465,6 +486,50 @@ void apply_tangent(const LatticeView& v, const double* u, const double* sums, co
     out[3 * i + 2] = -fz;
     if (v.contact) add_contact_tangent(*v.contact, v, u, p, i, out);
   }
+}
+
+template <Faces Rule>
+void forces_on_list(const LatticeView& v, std::span<const std::int32_t> sum_particles,
+                    std::span<const std::int32_t> force_particles, const double* u, double* sums,
+                    double* f) {
+  if (v.constants->nonlocal) shell_sums_pass<Rule>(v, ParticleList{sum_particles}, u, sums);
+  const DirectionTable dt = direction_table(*v.constants);
+  const auto n = static_cast<std::ptrdiff_t>(force_particles.size());
+#pragma omp parallel for schedule(static) if (n > core::kParallelMinParticles)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(force_particles[static_cast<std::size_t>(ii)]);
+    if (v.constants->nonlocal)
+      particle_force<true, Rule>(v, dt, u, sums, i, f);
+    else
+      particle_force<false, Rule>(v, dt, u, sums, i, f);
+    if (v.contact) add_contact_force(*v.contact, v, u, i, f);
+  }
+}
+}  // namespace
+
+void apply_tangent(const LatticeView& v, const double* u, const double* sums, const double* p,
+                   double* dsums, double* out, GeometricTerm geometric) {
+  const AllParticles all{v.num_particles};
+  tangent_passes(v, all, all, u, sums, p, dsums, out, geometric);
+}
+
+void apply_tangent_on(const LatticeView& v, std::span<const std::int32_t> sum_particles,
+                      std::span<const std::int32_t> force_particles, const double* u,
+                      const double* sums, const double* p, double* dsums, double* out,
+                      GeometricTerm geometric) {
+  tangent_passes(v, ParticleList{sum_particles}, ParticleList{force_particles}, u, sums, p, dsums,
+                 out, geometric);
+}
+
+void internal_forces_on(const LatticeView& v, std::span<const std::int32_t> sum_particles,
+                        std::span<const std::int32_t> force_particles, const double* u,
+                        double* sums, double* f) {
+  if (v.weight)
+    forces_on_list<Faces::twin>(v, sum_particles, force_particles, u, sums, f);
+  else if (v.ghosts)
+    forces_on_list<Faces::mirror>(v, sum_particles, force_particles, u, sums, f);
+  else
+    forces_on_list<Faces::none>(v, sum_particles, force_particles, u, sums, f);
 }
 
 double bond_end_tension(const LatticeView& v, std::size_t i, std::uint32_t b, const double* u,

@@ -76,11 +76,18 @@ bool finite_row(const lpm::output::HistoryRow& r) {
 }
 
 /// The solver method of the scenes that do not set one: the default, or LPM_TEST_SOLVER (so the
-/// whole file runs with each method: tests/CMakeLists.txt registers those runs).
+/// whole file runs with each method: tests/CMakeLists.txt registers those runs). A method name
+/// ending in "+local" also turns on local re-equilibration (solver.local) where a scene does not
+/// set it.
 json with_test_solver(json scene) {
-  if (const char* method = std::getenv("LPM_TEST_SOLVER"))
+  if (const char* env = std::getenv("LPM_TEST_SOLVER")) {
+    std::string method = env;
+    const bool local = method.ends_with("+local");
+    if (local) method.resize(method.size() - 6);
     if (!scene.contains("solver") || !scene["solver"].contains("method"))
       scene["solver"]["method"] = method;
+    if (local && !scene["solver"].contains("local")) scene["solver"]["local"] = json::object();
+  }
   return scene;
 }
 
@@ -456,7 +463,12 @@ TEST_CASE(
 #ifdef LPM_HAVE_HYPRE
   methods.push_back("newton-amg");
 #endif
-  for (const auto& method : methods) {
+  // Local re-equilibration before each failure row's global solve (solver.local): the same
+  // equilibria, reached from another starting point.
+  methods.push_back("newton-factor+local");
+  for (const auto& name : methods) {
+    const bool local = name.ends_with("+local");
+    const std::string method = local ? name.substr(0, name.size() - 6) : name;
     auto scene =
         coupon(0.0625, 1.5, 0.75, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.02, 20);
     scene["specimen"]["cutouts"] = {
@@ -464,14 +476,15 @@ TEST_CASE(
     scene["failure"]["scatter"] = 0.02;
     scene["failure"]["stop_at_load_fraction"] = 0.8;
     scene["solver"]["method"] = method;
-    const auto r = run(scene, "methods_" + method);
+    if (local) scene["solver"]["local"] = {{"hops", 2}, {"growths", 1}};
+    const auto r = run(scene, "methods_" + (local ? method + "_local" : method));
     const auto row = first_break_row(r);
     REQUIRE(row > 0);
     REQUIRE(row < r.history.size());
     first.push_back(fx(r, row - 1));
     peak.push_back(peak_force(r));
     broken.push_back(r.summary.broken_bonds);
-    MESSAGE(method << ": load at the first break " << first.back() << ", peak " << peak.back()
+    MESSAGE(name << ": load at the first break " << first.back() << ", peak " << peak.back()
                    << ", " << r.history.size() << " rows, " << r.summary.broken_bonds << " bonds, "
                    << r.summary.total_iterations << " iterations, " << r.summary.wall_seconds
                    << " s");
@@ -486,7 +499,7 @@ TEST_CASE(
   // The two factor-class preconditioners of one matrix (the CHOLMOD factor and BoomerAMG): the
   // same breaking sequence to the stop, within a few bonds (the breaking order depends on the
   // last digits of near-ties).
-  if (methods.size() > 3) {
+  if (methods.size() > 4) {
     CHECK(std::abs(peak[3] / peak[2] - 1) < 0.002);
     CHECK(std::abs(double(broken[3]) / double(broken[2]) - 1) < 0.05);
   }

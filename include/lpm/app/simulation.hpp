@@ -17,6 +17,7 @@
 #include "lpm/failure/shared_lattice.hpp"
 #include "lpm/output/history.hpp"
 #include "lpm/output/run_state.hpp"
+#include "lpm/solver/local.hpp"
 #include "lpm/solver/solver.hpp"
 
 namespace lpm::app {
@@ -105,6 +106,9 @@ class Simulation {
   /// cut_back when the step overshot the onset of breaking or the cascade runs away (and
   /// `allow_cut`).
   Outcome break_cascade(double lambda_target, solver::RelaxationSettings& settings, bool allow_cut);
+  /// Before a failure row's relaxation: local re-equilibration around the particles whose bonds
+  /// changed (solver/local.hpp).
+  void relax_locally(double lambda_target, const solver::RelaxationSettings& settings);
   /// The step's load factor becomes the converged one; the peak and the load-drop stop follow.
   void accept_step(double lambda_target);
   /// The loaded group's load has fallen below failure.stop_at_load_fraction of `peak` after bonds
@@ -146,6 +150,16 @@ class Simulation {
   failure::SharedLattice shared_;
   std::vector<std::uint8_t> saved_bond_state_;
   std::vector<std::uint8_t> row_bond_state_;  // bond states before a row's breaks (mechanism seeds)
+  // Local re-equilibration of failure rows (solver.local; null when off), what it did this run
+  // (reported at the end), and its iterations, which the next recorded row adds to its own.
+  std::unique_ptr<solver::LocalRelaxation> local_;
+  solver::LocalSettings local_settings_;
+  struct LocalTotals {
+    std::int64_t rows = 0, settled = 0, cg_iterations = 0;
+    double work = 0, region_particles = 0;
+    std::size_t largest_region = 0;
+  } local_totals_;
+  std::int64_t pending_local_iterations_ = 0;
   RunState saved_state_;          // the state at the start of a step, without history rows (undo)
   std::size_t history_mark_ = 0;  // history rows at the start of the step
   // Detached fragments of the current step: frozen particles (empty without failure) and the

@@ -106,11 +106,22 @@ struct GroupSpec {
 /// stiffness (two hops).
 enum class FactorStencil { local, tangent };
 
+/// Local re-equilibration of failure rows (solver.local, docs/solvers.md).
+struct LocalSpec {
+  bool enabled = true;
+  bool given = false;          // the scene has a solver.local object (a distributed run refuses it)
+  int hops = 4;                // radius of the first region, in intact-bond hops
+  int growths = 2;             // doublings of the radius while the residual test fails
+  double max_fraction = 0.25;  // largest region, as a share of the particles
+  double reduction = 0.05;     // relax each region until its residual fell by this factor
+};
+
 struct SolverSpec {
   SolverMethod method = SolverMethod::automatic;
   FactorStencil factor_stencil = FactorStencil::local;
   double tolerance = 1e-6;
   std::int64_t max_iterations = 200000;
+  LocalSpec local;
 };
 
 struct FailureControl {

@@ -125,6 +125,19 @@ void apply_tangent(const LatticeView& view, const double* displacement, const do
                    const double* p, double* direction_sums, double* out,
                    GeometricTerm geometric = GeometricTerm::exact);
 
+/// The same two kernels on subsets of the particles, for local re-equilibration
+/// (solver/local.hpp): pass 1 (shell sums, or their directional derivatives) only for
+/// `sum_particles`, pass 2 (forces, or K·p) only for `force_particles`; every other entry is left
+/// as it was. Exact where it is computed if `sum_particles` holds `force_particles` and all their
+/// intact-bond neighbours (the shell sums of the others are read, and must be current).
+void internal_forces_on(const LatticeView& view, std::span<const std::int32_t> sum_particles,
+                        std::span<const std::int32_t> force_particles, const double* displacement,
+                        double* shell_sums, double* force);
+void apply_tangent_on(const LatticeView& view, std::span<const std::int32_t> sum_particles,
+                      std::span<const std::int32_t> force_particles, const double* displacement,
+                      const double* shell_sums, const double* p, double* direction_sums,
+                      double* out, GeometricTerm geometric = GeometricTerm::exact);
+
 /// Tension of the bond end b at particle i (for failure checks and diagnostics).
 double bond_end_tension(const LatticeView& view, std::size_t i, std::uint32_t b,
                         const double* displacement, const double* shell_sums, double* elongation);
