@@ -15,7 +15,22 @@ option(LPM_FUZZ "Build the libFuzzer target for the config loader (clang++ only;
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Distributed runs over MPI (docs/distributed.md): Debian libopenmpi-dev openmpi-bin
+# (tools/setup mpi). OFF: the single-process engine, as before.
+option(LPM_WITH_MPI "Distributed runs over MPI (mpirun -np N lpm-dr)" OFF)
+if(LPM_WITH_MPI)
+  # The distributed checkpoint is written through parallel HDF5 (docs/distributed.md,
+  # "Checkpoints"): the MPI build links Debian's openmpi flavour (libhdf5-openmpi-dev) only, the
+  # default build the serial one. The two cannot share a binary (same symbols), and the parallel
+  # library writes and reads the single-process files too.
+  find_program(HDF5_C_COMPILER_EXECUTABLE NAMES h5pcc.openmpi h5pcc REQUIRED)
+  set(HDF5_PREFER_PARALLEL TRUE)
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C)
+if(LPM_WITH_MPI AND NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "LPM_WITH_MPI needs parallel HDF5: install libhdf5-openmpi-dev "
+                      "(found ${HDF5_C_LIBRARIES})")
+endif()
 find_package(cxxopts REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 # libxxhash (Debian libxxhash-dev) ships no CMake package file: find its header and library.
@@ -73,9 +88,6 @@ if(LPM_SANITIZE)
   target_link_options(lpm_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# Distributed runs over MPI (docs/distributed.md): Debian libopenmpi-dev openmpi-bin
-# (tools/setup mpi). OFF: the single-process engine, as before.
-option(LPM_WITH_MPI "Distributed runs over MPI (mpirun -np N lpm-dr)" OFF)
 if(LPM_WITH_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
 endif()

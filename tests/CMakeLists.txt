@@ -78,6 +78,17 @@ if(LPM_WITH_MPI)
                    --config ${PROJECT_SOURCE_DIR}/tests/distributed/notch_across_ranks.json
                    --serial $<TARGET_FILE:lpm-dr-serial> --ranks 2 --failure --across
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/across)
+  # VTK as pieces: the .pvtu's pieces on 2 processes hold the serial snapshots' particles and
+  # point data, byte for byte (docs/distributed.md, "VTK snapshots").
+  add_test(NAME mpi/vtk-pieces-hold-the-serial-snapshots
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/distributed/compare_vtk.py
+                   --mpirun ${MPIEXEC_EXECUTABLE} --binary $<TARGET_FILE:lpm-dr>
+                   --serial $<TARGET_FILE:lpm-dr-serial> --config ${mpi_scene} --np 2
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/vtk)
+  add_test(NAME mpi/refuses-vtk-broken-bond-lines
+           COMMAND ${mpi_compare} refuse ${mpi_common} --set output.vtk_every=1
+                   --set output.broken_bonds=true --expect "output.broken_bonds"
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/lines)
   # What is still not distributed, in a failure run: refused on every process.
   add_test(NAME mpi/refuses-checkpoints
            COMMAND ${mpi_compare} refuse ${mpi_failure} --set output.checkpoint_every=5
@@ -111,6 +122,7 @@ if(LPM_WITH_MPI)
                    --set "boundary=[{\"name\": \"left\", \"region\": {\"face\": \"x-\"}, \"fix\": [\"x\"]}, {\"name\": \"right\", \"region\": {\"face\": \"x+\"}, \"displacement\": {\"x\": 0.006}}, {\"name\": \"again\", \"region\": {\"face\": \"x+\"}, \"fix\": [\"x\"]}]"
                    --expect "already prescribed" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/one)
   set_tests_properties(mpi/ranks-give-the-serial-history mpi/ranks-times-threads
+                       mpi/vtk-pieces-hold-the-serial-snapshots mpi/refuses-vtk-broken-bond-lines
                        mpi/refuses-an-error-one-process-finds
                        mpi/failure-ranks-give-the-serial-history mpi/failure-crack-across-ranks
                        mpi/refuses-checkpoints mpi/refuses-a-newton-method mpi/refuses-contact

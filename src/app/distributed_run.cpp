@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "lpm/app/model.hpp"
@@ -29,8 +30,10 @@ void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest
                                 std::string(config::solver_method_name(scene.solver.method)) +
                                 "\"");
   if (scene.contact) refuse("lattice.contact", "crack-face contact");
-  if (scene.output.vtk_every > 0)
-    refuse("output.vtk_every", "VTK output (set it to 0); the .pvtu writer");
+  if (scene.output.vtk_every > 0 && scene.output.broken_bond_lines)
+    refuse("output.broken_bonds",
+           "broken bonds as VTK lines (set it to false; a line across the cut would join two "
+           "pieces)");
   if (scene.output.checkpoint_every > 0)
     refuse("output.checkpoint_every", "checkpointing (set it to 0); the parallel HDF5 writer");
   if (!scene.output.profiles.empty()) refuse("output.profiles", "profile output");
@@ -192,6 +195,10 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
     simulation.add_observer(history);
     simulation.add_observer(summary_file);
   }
+  // Every process writes its piece of each snapshot (docs/distributed.md, "VTK snapshots").
+  auto vtk = comm.agree(
+      [&] { return std::make_unique<VtkOutput>(model, directory, options.quiet, &comm); });
+  simulation.add_observer(*vtk);
   for (RunObserver* observer : request.observers) simulation.add_observer(*observer);
   const RunSummary summary = simulation.run();
   const auto [broken_here, broken_across] = broken_here_and_across(model);
@@ -210,6 +217,8 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
         summary.peak_load, summary.peak_displacement, summary.initial_stiffness,
         static_cast<long long>(summary.broken_bonds));
     out << line << describe_decomposition(comm, part.layout);
+    const double run_seconds = simulation.elapsed() - simulation.state().wall_offset;
+    out << vtk->statistics(run_seconds);
     if (model.scene.failure.enabled) {
       out << "broken bonds with an end on each process:";
       for (const double n : broken_by_process) out << " " << static_cast<long long>(n);

@@ -122,15 +122,20 @@ void SummaryFile::write(const Simulation& sim, const RunSummary& s) {
 
 // ---- VTK snapshots -------------------------------------------------------------------------
 
-VtkOutput::VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet)
-    : model_(model), series_(directory / "vtk" / "series.pvd"), quiet_(quiet) {
+VtkOutput::VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet,
+                     const core::Collective* collective)
+    : model_(model),
+      collective_(collective),
+      series_(directory / "vtk" / "series.pvd", !collective || collective->rank() == 0),
+      quiet_(quiet) {
   if (model.scene.output.vtk_every > 0) {
     std::error_code ec;
     std::filesystem::create_directories(directory / "vtk", ec);
     if (ec)
       throw InputError("cannot create the VTK directory '" + (directory / "vtk").string() +
                        "': " + ec.message());
-    remove_stale_temporaries(directory / "vtk");
+    // One process clears them, before any process writes (the caller agrees on this step).
+    if (!collective || collective->rank() == 0) remove_stale_temporaries(directory / "vtk");
   }
 }
 
@@ -166,22 +171,69 @@ void VtkOutput::finished(const Simulation& sim, const RunSummary&) {
 }
 
 void VtkOutput::snapshot(const Simulation& sim, int done, const double* shell_sums) {
-  const auto name = output::snapshot_file_name(done);
-  const auto stats =
-      output::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
-                             sim.state().displacement, done, model_.scene.output, shell_sums);
-  series_.add(done, name);
+  output::SnapshotStats stats;
+  if (collective_) {
+    stats = partitioned_snapshot(sim, done, shell_sums);
+  } else {
+    const auto name = output::snapshot_file_name(done);
+    stats = output::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
+                                   sim.state().displacement, done, model_.scene.output, shell_sums);
+    series_.add(done, name);
+  }
   ++snapshots_;
   bytes_ += stats.bytes;
   seconds_ += stats.seconds;
 }
 
+output::SnapshotStats VtkOutput::partitioned_snapshot(const Simulation& sim, int done,
+                                                      const double* shell_sums) {
+  const auto& comm = *collective_;
+  const auto directory = series_.path().parent_path();
+  // Each step ends with every process knowing whether any failed, so that all stop together
+  // (a process that threw alone would leave the others waiting in the next collective call).
+  auto agreed = [&](auto&& work, const std::string& elsewhere) {
+    std::string error;
+    try {
+      work();
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (error.empty()) error = "unknown error";
+    }
+    if (comm.sum(error.empty() ? 0 : 1) > 0) throw RunError(error.empty() ? elsewhere : error);
+  };
+  const std::string what = "snapshot " + std::to_string(done);
+  output::SnapshotStats stats;
+  agreed(
+      [&] {
+        stats = output::write_snapshot(
+            directory / output::snapshot_piece_file_name(done, comm.rank()), model_parts(model_),
+            sim.state().displacement, done, model_.scene.output, shell_sums);
+      },
+      "another process could not write its piece of VTK " + what);
+  // Every piece is on disk: the .pvtu may name them.
+  const auto name = output::partitioned_snapshot_file_name(done);
+  agreed(
+      [&] {
+        if (comm.rank() == 0) {
+          std::vector<std::string> pieces;
+          for (int r = 0; r < comm.size(); ++r)
+            pieces.push_back(output::snapshot_piece_file_name(done, r));
+          output::write_pvtu(directory / name, stats.arrays, pieces);
+        }
+        series_.add(done, name);  // written by process 0 only (series_ was made so)
+      },
+      "process 0 could not write the .pvtu or the .pvd of VTK " + what);
+  return stats;
+}
+
 std::string VtkOutput::statistics(double run_seconds) const {
   if (snapshots_ == 0) return {};
   char buf[160];
-  std::snprintf(buf, sizeof buf, "vtk: %d snapshot(s), %s each, %.3f s each, %s of the run time\n",
-                snapshots_, megabytes(bytes_ / static_cast<std::uintmax_t>(snapshots_)).c_str(),
-                seconds_ / snapshots_, share(seconds_, run_seconds).c_str());
+  std::snprintf(buf, sizeof buf,
+                "vtk: %d snapshot(s), %s each%s, %.3f s each, %s of the run time\n", snapshots_,
+                megabytes(bytes_ / static_cast<std::uintmax_t>(snapshots_)).c_str(),
+                collective_ ? " (process 0's piece)" : "", seconds_ / snapshots_,
+                share(seconds_, run_seconds).c_str());
   return buf;
 }
 

@@ -135,7 +135,9 @@ SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts
   const auto& fields = output.fields;
   const auto points = current_positions(model, displacement);
   VtkSnapshot snap;
-  snap.points = points;
+  // The owned particles come first in the store (and are all of it in a single-process run);
+  // every array below is per stored particle, so writing num_owned points writes their values.
+  snap.points = std::span<const double>(points).first(3 * model.particles.num_owned);
   snap.time = time;
   std::vector<double> dmg, family, stress;
   std::vector<std::int32_t> lines;
@@ -164,6 +166,10 @@ SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts
   }
   write_vtu(path, snap);
   SnapshotStats stats;
+  for (auto array : snap.point_data) {
+    array.data = nullptr;
+    stats.arrays.push_back(std::move(array));
+  }
   std::error_code ec;
   stats.bytes = std::filesystem::file_size(path, ec);
   if (ec) stats.bytes = 0;
@@ -174,6 +180,18 @@ SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts
 std::string snapshot_file_name(int increment) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "snapshot_%06d.vtu", increment);
+  return buf;
+}
+
+std::string partitioned_snapshot_file_name(int increment) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "snapshot_%06d.pvtu", increment);
+  return buf;
+}
+
+std::string snapshot_piece_file_name(int increment, int rank) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "snapshot_%06d_p%04d.vtu", increment, rank);
   return buf;
 }
 

@@ -256,7 +256,39 @@ void write_vtu(const std::filesystem::path& path, const VtkSnapshot& snapshot) {
   }
 }
 
-VtkSeries::VtkSeries(std::filesystem::path pvd_path) : pvd_path_(std::move(pvd_path)) {}
+void write_pvtu(const std::filesystem::path& path, const std::vector<VtkPointArray>& arrays,
+                const std::vector<std::string>& pieces) {
+  if (pieces.empty()) throw InputError("VTK: '" + path.string() + "' would list no pieces");
+  std::string text;
+  text += "<?xml version=\"1.0\"?>\n";
+  text +=
+      "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
+      "header_type=\"UInt64\">\n";
+  text += "  <PUnstructuredGrid GhostLevel=\"0\">\n";
+  text += "    <PPointData>\n";
+  for (const auto& array : arrays) {
+    text += "      <PDataArray type=\"";
+    text += vtk_type_name(array.type);
+    text += "\" Name=\"" + xml_escaped(array.name) + "\" NumberOfComponents=\"" +
+            std::to_string(array.components) + "\"/>\n";
+  }
+  text += "    </PPointData>\n";
+  text += "    <PPoints>\n";
+  text += "      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n";
+  text += "    </PPoints>\n";
+  text += "    <PCells>\n";
+  text += "      <PDataArray type=\"Int64\" Name=\"connectivity\"/>\n";
+  text += "      <PDataArray type=\"Int64\" Name=\"offsets\"/>\n";
+  text += "      <PDataArray type=\"UInt8\" Name=\"types\"/>\n";
+  text += "    </PCells>\n";
+  for (const auto& piece : pieces) text += "    <Piece Source=\"" + xml_escaped(piece) + "\"/>\n";
+  text += "  </PUnstructuredGrid>\n";
+  text += "</VTKFile>\n";
+  write_file_atomically(path, text);
+}
+
+VtkSeries::VtkSeries(std::filesystem::path pvd_path, bool writes)
+    : pvd_path_(std::move(pvd_path)), writes_(writes) {}
 
 void VtkSeries::add(double time, const std::filesystem::path& vtu_relative_path) {
   if (!std::isfinite(time)) throw InputError("VTK series: snapshot time must be finite");
@@ -283,6 +315,7 @@ void VtkSeries::set_entries(std::vector<Entry> entries) {
 }
 
 void VtkSeries::write() const {
+  if (!writes_) return;
   std::string text;
   text += "<?xml version=\"1.0\"?>\n";
   text +=

@@ -119,15 +119,16 @@ def refuse(args):
     work.mkdir(parents=True)
     scene = args.config
     if args.set:
-        # "--set failure.enabled=true": the test scene with one field changed.
+        # "--set failure.enabled=true" (repeatable): the test scene with fields changed.
         text = pathlib.Path(args.config).read_text()
         body = json.loads("\n".join(l for l in text.splitlines() if not l.lstrip().startswith("//")))
-        key, value = args.set.split("=", 1)
-        node = body
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        node[parts[-1]] = json.loads(value)
+        for assignment in args.set:
+            key, value = assignment.split("=", 1)
+            node = body
+            parts = key.split(".")
+            for p in parts[:-1]:
+                node = node.setdefault(p, {})
+            node[parts[-1]] = json.loads(value)
         scene = str(work / "bad.json")
         pathlib.Path(scene).write_text(json.dumps(body, indent=1))
     codes = work / "codes"
@@ -164,7 +165,7 @@ def main():
                    help="require broken bonds across a process boundary on N >= 2")
     f = sub.choices["refuse"]
     f.add_argument("--np", type=int, default=3)
-    f.add_argument("--set", help="FIELD=JSON: change one field of the scene")
+    f.add_argument("--set", action="append", help="FIELD=JSON: change a field of the scene")
     f.add_argument("--expect", required=True, help="text the message must contain")
     args = p.parse_args()
     compare(args) if args.command == "compare" else refuse(args)

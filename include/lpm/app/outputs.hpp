@@ -13,7 +13,9 @@
 #include "lpm/app/model.hpp"
 #include "lpm/app/observer.hpp"
 #include "lpm/app/simulation.hpp"
+#include "lpm/core/collective.hpp"
 #include "lpm/output/checkpoint.hpp"
+#include "lpm/output/snapshot.hpp"
 #include "lpm/output/vtk.hpp"
 
 namespace lpm::app {
@@ -52,11 +54,16 @@ class SummaryFile : public RunObserver {
 };
 
 /// vtk/snapshot_NNNNNN.vtu (NNNNNN = increments done) every output.vtk_every increments and
-/// after the last one, listed in vtk/series.pvd.
+/// after the last one, listed in vtk/series.pvd. In a distributed run (`collective` not null)
+/// every process writes its owned particles as the piece vtk/snapshot_NNNNNN_pRRRR.vtu and
+/// process 0, once every piece is on disk, the vtk/snapshot_NNNNNN.pvtu that lists them and the
+/// .pvd (docs/distributed.md, "VTK snapshots"); a piece one process cannot write stops every
+/// process with a RunError.
 class VtkOutput : public RunObserver {
  public:
   /// Creates `directory`/vtk (and clears its stale temporaries) when the scene asks for VTK.
-  VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet);
+  VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet,
+            const core::Collective* collective = nullptr);
   /// After a restart: the .pvd lists the snapshots written up to the checkpoint (those present).
   void restore_series(const std::vector<output::VtkSeries::Entry>& entries);
   const std::vector<output::VtkSeries::Entry>& entries() const { return series_.entries(); }
@@ -71,7 +78,12 @@ class VtkOutput : public RunObserver {
  private:
   void snapshot(const Simulation& sim, int done, const double* shell_sums);
 
+  // A distributed run's snapshot: this process's piece, then process 0's .pvtu and .pvd.
+  output::SnapshotStats partitioned_snapshot(const Simulation& sim, int done,
+                                             const double* shell_sums);
+
   const Model& model_;
+  const core::Collective* collective_;
   output::VtkSeries series_;
   bool quiet_;
   int snapshots_ = 0;

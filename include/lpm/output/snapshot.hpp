@@ -17,6 +17,10 @@
 //                     (docs/theory.md §7, forces::virial_stress)
 // Points are the current positions (reference + displacement). With output.broken_bonds, every
 // broken bond (pair) is a VTK_LINE cell after the per-particle vertices.
+//
+// A snapshot holds the particles the process owns (particles.num_owned: all of them in a
+// single-process run). A distributed run writes one such file per process, a piece, and a .pvtu
+// that lists them (docs/distributed.md, "VTK snapshots"); its ghosts are read, never written.
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -53,6 +57,9 @@ std::vector<std::string> snapshot_array_names(const std::vector<std::string>& fi
 struct SnapshotStats {
   std::uintmax_t bytes = 0;
   double seconds = 0;
+  /// The point-data arrays written, in order (their data pointers null): what a .pvtu over
+  /// pieces declares (write_pvtu).
+  std::vector<VtkPointArray> arrays;
 };
 
 /// Compute the fields in `output.fields` (plus broken-bond lines if output.broken_bond_lines)
@@ -64,5 +71,10 @@ SnapshotStats write_snapshot(const std::filesystem::path& path, const ModelParts
 
 /// File name of the snapshot of `increment`: snapshot_NNNNNN.vtu (six digits, more if needed).
 std::string snapshot_file_name(int increment);
+
+/// The same snapshot as pieces: snapshot_NNNNNN.pvtu, and the piece of process `rank`,
+/// snapshot_NNNNNN_pRRRR.vtu (four digits, more if needed).
+std::string partitioned_snapshot_file_name(int increment);
+std::string snapshot_piece_file_name(int increment, int rank);
 
 }  // namespace lpm::output

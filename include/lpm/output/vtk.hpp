@@ -48,6 +48,13 @@ inline constexpr std::uint8_t vtk_line = 3;
 /// line indices out of range) and RunError if the file cannot be written.
 void write_vtu(const std::filesystem::path& path, const VtkSnapshot& snapshot);
 
+/// Write the parallel file (.pvtu, PUnstructuredGrid) of a snapshot written as pieces, atomically:
+/// it declares `arrays` (name, type, components; the data is not read) and the Float64 points of
+/// write_vtu, and lists `pieces` (paths relative to the .pvtu's directory) in order. RunError if
+/// the file cannot be written, InputError for no pieces.
+void write_pvtu(const std::filesystem::path& path, const std::vector<VtkPointArray>& arrays,
+                const std::vector<std::string>& pieces);
+
 /// The ParaView collection (.pvd) of a run's snapshots. Each change rewrites the file atomically,
 /// so it always lists exactly entries().
 class VtkSeries {
@@ -55,7 +62,9 @@ class VtkSeries {
   /// (time, path of the .vtu relative to the .pvd's directory, in generic '/' form)
   using Entry = std::pair<double, std::string>;
 
-  explicit VtkSeries(std::filesystem::path pvd_path);
+  /// `writes`: false keeps the list without writing the file (the processes of a distributed
+  /// run other than the one that writes the shared files).
+  explicit VtkSeries(std::filesystem::path pvd_path, bool writes = true);
 
   /// Append a snapshot and rewrite the .pvd. Throws InputError for a non-finite time.
   void add(double time, const std::filesystem::path& vtu_relative_path);
@@ -71,6 +80,7 @@ class VtkSeries {
   void write() const;
 
   std::filesystem::path pvd_path_;
+  bool writes_ = true;
   std::vector<Entry> entries_;
 };
 
