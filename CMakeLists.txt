@@ -123,7 +123,7 @@ target_link_libraries(lpm-dr PRIVATE lpm cxxopts::cxxopts lpm_warnings)
 if(LPM_WITH_MPI)
   # Only MPI's C API is called: keep OpenMPI's deprecated C++ bindings out.
   target_link_libraries(lpm PUBLIC MPI::MPI_C)
-  target_compile_definitions(lpm PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_compile_definitions(lpm PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1 LPM_PARALLEL_HDF5=1)
   target_compile_definitions(lpm-dr PRIVATE LPM_WITH_MPI=1)
   # The same sources without the distributed driver: the single-process reference the mpi tests
   # compare with (tests/distributed/compare_ranks.py).

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -11,7 +12,9 @@
 #include "lpm/app/outputs.hpp"
 #include "lpm/config/scene.hpp"
 #include "lpm/distributed/boundary.hpp"
+#include "lpm/failure/shared_lattice.hpp"
 #include "lpm/output/atomic_file.hpp"
+#include "lpm/output/checkpoint.hpp"
 
 namespace lpm::app {
 
@@ -34,11 +37,8 @@ void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest
     refuse("output.broken_bonds",
            "broken bonds as VTK lines (set it to false; a line across the cut would join two "
            "pieces)");
-  if (scene.output.checkpoint_every > 0)
-    refuse("output.checkpoint_every", "checkpointing (set it to 0); the parallel HDF5 writer");
   if (!scene.output.profiles.empty()) refuse("output.profiles", "profile output");
-  if (request.restart) refuse("--restart", "restarting from a checkpoint");
-  if (request.keep_checkpoints) refuse("--keep-checkpoints", "checkpointing");
+  (void)request;
 }
 
 }  // namespace
@@ -151,6 +151,59 @@ std::pair<std::int64_t, std::int64_t> broken_here_and_across(const Model& model)
   return {here, across};
 }
 
+output::LatticePart distributed_lattice_part(const Model& model,
+                                             const distributed::Communicator& comm) {
+  auto part = output::lattice_part(model_parts(model), comm, model.global_index.data());
+  part.comm = comm.mpi_comm();
+  return part;
+}
+
+// This process's part of a distributed checkpoint written on any number of processes (one of
+// the single-process build is refused by check_compatible: its fingerprint is of whole arrays),
+// checked and put into the model's bond states; the state returned holds the whole store's
+// displacements (the ghosts' from their owners). Every step agreed: a bad file makes every
+// process exit 2.
+output::Checkpoint restart_part(const std::filesystem::path& path, Model& model,
+                                const output::ModelIdentity& identity,
+                                const output::LatticePart& lattice,
+                                const distributed::Communicator& comm) {
+  auto restart_named = [&](auto&& work) {
+    return comm.agree([&] {
+      try {
+        return work();
+      } catch (const InputError& e) {
+        throw InputError(std::string("--restart: ") + e.what());
+      }
+    });
+  };
+  auto checkpoint = restart_named([&] {
+    auto c = output::read_checkpoint(path, lattice);  // no communication: may throw alone
+    output::check_compatible(c, identity, path);
+    return c;
+  });
+  restart_named([&] {  // communicates, and throws on every process alike
+    output::verify_slices(checkpoint, lattice, path);
+    return 0;
+  });
+  // The owned rows' states from the file; the ghosts' rows from their owners.
+  auto& state = model.bonds.state;
+  std::fill(state.begin(), state.end(), bonds::kIntact);
+  std::copy(checkpoint.bond_state.begin(), checkpoint.bond_state.end(), state.begin());
+  const failure::SharedLattice shared{
+      &comm, model.global_index.data(), model.particles.num_owned,
+      std::max(model.particles.num_owned, model.num_with_shell_sums)};
+  failure::merge_bond_states(model.bonds, shared);
+  restart_named([&] {
+    output::check_bond_states(model_parts(model), state, path);
+    return 0;
+  });
+  for (auto* u : {&checkpoint.state.displacement, &checkpoint.state.displacement_before}) {
+    u->resize(3 * model.particles.size(), 0.0);
+    comm.exchange_ghosts(u->data(), 3);
+  }
+  return checkpoint;
+}
+
 }  // namespace
 
 void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
@@ -195,10 +248,33 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
     simulation.add_observer(history);
     simulation.add_observer(summary_file);
   }
-  // Every process writes its piece of each snapshot (docs/distributed.md, "VTK snapshots").
+  // Every process writes its piece of each snapshot (docs/distributed.md, "VTK snapshots") and
+  // its slices of every checkpoint, into one file ("Checkpoints").
   auto vtk = comm.agree(
       [&] { return std::make_unique<VtkOutput>(model, directory, options.quiet, &comm); });
+  const auto lattice = distributed_lattice_part(model, comm);
+  const auto identity = comm.agree([&] {
+    try {
+      return checkpoint_identity(model, request.config, &lattice);
+    } catch (const InputError& e) {
+      throw InputError(request.config.string() + ": " + e.what());
+    }
+  });
+  CheckpointOutput checkpoints(model, identity, directory, request.keep_checkpoints, options.quiet,
+                               *vtk, lattice);
+  if (request.restart) {
+    auto checkpoint = restart_part(*request.restart, model, identity, lattice, comm);
+    if (writer && !request.quiet)
+      std::cerr << "resuming from " << request.restart->string() << ": "
+                << checkpoint.state.increment - 1 << " of " << model.scene.increments
+                << " increments done, load factor " << checkpoint.state.lambda << ", "
+                << checkpoint.state.history.size() << " history rows, on " << comm.size()
+                << " process(es)\n";
+    simulation.restore(std::move(checkpoint.state));
+    vtk->restore_series(checkpoint.vtk_entries);
+  }
   simulation.add_observer(*vtk);
+  simulation.add_observer(checkpoints);
   for (RunObserver* observer : request.observers) simulation.add_observer(*observer);
   const RunSummary summary = simulation.run();
   const auto [broken_here, broken_across] = broken_here_and_across(model);
@@ -218,7 +294,7 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
         static_cast<long long>(summary.broken_bonds));
     out << line << describe_decomposition(comm, part.layout);
     const double run_seconds = simulation.elapsed() - simulation.state().wall_offset;
-    out << vtk->statistics(run_seconds);
+    out << vtk->statistics(run_seconds) << checkpoints.statistics(run_seconds);
     if (model.scene.failure.enabled) {
       out << "broken bonds with an end on each process:";
       for (const double n : broken_by_process) out << " " << static_cast<long long>(n);

@@ -5,10 +5,13 @@
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "lpm/core/error.hpp"
+#include "lpm/failure/failure.hpp"
 #include "lpm/output/atomic_file.hpp"
 #include "lpm/output/history.hpp"
 #include "lpm/output/profiles.hpp"
@@ -239,16 +242,30 @@ std::string VtkOutput::statistics(double run_seconds) const {
 
 // ---- checkpoints and the last good state ---------------------------------------------------
 
+output::ModelIdentity checkpoint_identity(const Model& model, const std::filesystem::path& config,
+                                          const output::LatticePart* part) {
+  std::ifstream in(config, std::ios::binary);
+  if (!in) throw InputError(config.string() + ": cannot open the config file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (model.scene.failure.enabled) failure::check_failure_data(failure_inputs(model));
+  const auto critical =
+      model.scene.failure.enabled ? critical_stretches(model) : std::vector<double>{};
+  if (part) return output::identify(model.scene, model_parts(model), text.str(), critical, *part);
+  return output::identify(model.scene, model_parts(model), text.str(), critical);
+}
+
 CheckpointOutput::CheckpointOutput(const Model& model, output::ModelIdentity identity,
                                    const std::filesystem::path& directory, bool keep_checkpoints,
-                                   bool quiet, const VtkOutput& vtk)
+                                   bool quiet, const VtkOutput& vtk, output::LatticePart part)
     : model_(model),
       identity_(std::move(identity)),
       directory_(directory),
       path_(directory / "checkpoint.h5"),
       keep_(keep_checkpoints),
       quiet_(quiet),
-      vtk_(vtk) {}
+      vtk_(vtk),
+      part_(part) {}
 
 void CheckpointOutput::increment_accepted(const Simulation& sim, bool final) {
   const int every = model_.scene.output.checkpoint_every;
@@ -290,7 +307,8 @@ std::string CheckpointOutput::run_failed(const Simulation&) {
 
 void CheckpointOutput::checkpoint(const RunState& state, double wall,
                                   const std::vector<std::uint8_t>& bonds, bool keep) {
-  const auto stats = output::write_checkpoint(path_, identity_, state, wall, bonds, vtk_.entries());
+  const auto stats =
+      output::write_checkpoint(path_, identity_, state, wall, bonds, vtk_.entries(), part_);
   ++checkpoints_;
   bytes_ += stats.bytes;
   seconds_ += stats.seconds;
@@ -298,11 +316,23 @@ void CheckpointOutput::checkpoint(const RunState& state, double wall,
     char name[48];
     std::snprintf(name, sizeof name, "checkpoint_%06d.h5", state.increment - 1);
     const auto kept = directory_ / name;
-    std::error_code ec;
-    std::filesystem::remove(kept, ec);
-    std::filesystem::create_hard_link(path_, kept, ec);
-    if (ec)
-      std::filesystem::copy_file(path_, kept, std::filesystem::copy_options::overwrite_existing);
+    std::string error;
+    if (!part_.distributed() || part_.collective->rank() == 0) {
+      try {
+        std::error_code ec;
+        std::filesystem::remove(kept, ec);
+        std::filesystem::create_hard_link(path_, kept, ec);
+        if (ec)
+          std::filesystem::copy_file(path_, kept,
+                                     std::filesystem::copy_options::overwrite_existing);
+      } catch (const std::exception& e) {
+        if (!part_.distributed()) throw;
+        error = e.what();
+      }
+    }
+    // Process 0's copy failed: every process stops alike.
+    if (part_.distributed() && part_.collective->sum(error.empty() ? 0 : 1) > 0)
+      throw RunError(error.empty() ? "process 0 could not keep " + kept.string() : error);
   }
 }
 

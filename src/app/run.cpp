@@ -21,14 +21,6 @@ namespace lpm::app {
 
 namespace {
 
-std::string read_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open the config file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // --validate creates nothing: check that the output directory exists and is writable, or that
 // its nearest existing ancestor is a writable directory (a run would create the rest).
 void check_output_directory(const std::filesystem::path& directory, const std::string& what) {
@@ -48,8 +40,17 @@ void check_output_directory(const std::filesystem::path& directory, const std::s
 output::Checkpoint load_restart(const std::filesystem::path& path, const Model& model,
                                 const output::ModelIdentity& identity) {
   try {
-    auto c = output::read_checkpoint(path);       // missing, truncated, corrupted, not a checkpoint
-    output::check_compatible(c, identity, path);  // foreign scene, edited model, other version
+    auto c = output::read_checkpoint(path);  // missing, truncated, corrupted, not a checkpoint
+    if (c.identity.fingerprint_kind == output::kRowsFingerprint) {
+      // A distributed run's checkpoint (docs/distributed.md, "Checkpoints"): its fingerprint is
+      // of the rows, which one process forms as well.
+      auto rows = identity;
+      rows.model_fingerprint = output::partitioned_model_fingerprint(model_parts(model), {});
+      rows.fingerprint_kind = output::kRowsFingerprint;
+      output::check_compatible(c, rows, path);
+    } else {
+      output::check_compatible(c, identity, path);  // foreign scene, edited model, other version
+    }
     output::check_bond_states(model_parts(model), c.bond_state, path);
     return c;
   } catch (const InputError& e) {
@@ -78,10 +79,7 @@ std::string output_what(const RunRequest& request) {
 }
 
 output::ModelIdentity identity_of(const Model& model, const RunRequest& request) {
-  if (model.scene.failure.enabled) failure::check_failure_data(failure_inputs(model));
-  const auto critical =
-      model.scene.failure.enabled ? critical_stretches(model) : std::vector<double>{};
-  return output::identify(model.scene, model_parts(model), read_text(request.config), critical);
+  return checkpoint_identity(model, request.config);
 }
 
 }  // namespace

@@ -135,6 +135,18 @@ void Communicator::merge_ghost_flags(std::uint32_t* flags) const {
   merge_seconds_ += MPI_Wtime() - start;
 }
 
+std::vector<std::uint8_t> Communicator::fold_in_rank_order(
+    std::vector<std::uint8_t> state,
+    const std::function<void(std::vector<std::uint8_t>&)>& step) const {
+  const int bytes = as_count(static_cast<std::int64_t>(state.size()));
+  constexpr int kTag = 30000;  // apart from the exchange plan's segment tags
+  if (rank_ > 0) MPI_Recv(state.data(), bytes, MPI_BYTE, rank_ - 1, kTag, comm_, MPI_STATUS_IGNORE);
+  step(state);
+  if (rank_ + 1 < size_) MPI_Send(state.data(), bytes, MPI_BYTE, rank_ + 1, kTag, comm_);
+  MPI_Bcast(state.data(), bytes, MPI_BYTE, size_ - 1, comm_);
+  return state;
+}
+
 void Communicator::settle(int kind, const std::string& message) const {
   int worst = 0;
   MPI_Allreduce(&kind, &worst, 1, MPI_INT, MPI_MAX, comm_);

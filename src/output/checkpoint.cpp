@@ -250,12 +250,174 @@ ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
   return id;
 }
 
+LatticePart lattice_part(const ModelParts& model, const core::Collective& collective,
+                         const std::int64_t* global_index) {
+  LatticePart part;
+  part.collective = &collective;
+  part.global_index = global_index;
+  part.num_owned = model.particles.num_owned;
+  part.owned_bond_ends = model.bonds.row_begin[part.num_owned];
+  // Counts per process in rank order (= global order); exact as doubles below 2^53.
+  const auto counts =
+      collective.gather_in_order({static_cast<double>(part.num_owned),
+                                  static_cast<double>(model.bonds.row_begin[part.num_owned])});
+  for (int r = 0; r < collective.size(); ++r) {
+    const auto particles = static_cast<std::uint64_t>(counts[2 * static_cast<std::size_t>(r)]);
+    const auto ends = static_cast<std::uint64_t>(counts[2 * static_cast<std::size_t>(r) + 1]);
+    if (r < collective.rank()) {
+      part.first_particle += particles;
+      part.first_bond_end += ends;
+    }
+    part.total_particles += particles;
+    part.total_bond_ends += ends;
+  }
+  return part;
+}
+
+namespace {
+
+template <class T>
+void append(std::vector<std::uint8_t>& out, const T& value) {
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(&value);
+  out.insert(out.end(), bytes, bytes + sizeof(T));
+}
+
+template <class T>
+std::span<const std::uint8_t> bytes_of(std::span<const T> values) {
+  return {reinterpret_cast<const std::uint8_t*>(values.data()), values.size_bytes()};
+}
+
+}  // namespace
+
+std::uint64_t partitioned_model_fingerprint(const ModelParts& m, const LatticePart& part) {
+  const std::size_t owned = part.distributed() ? part.num_owned : m.particles.size();
+  auto global = [&](std::size_t i) {
+    return part.global_index ? part.global_index[i] : static_cast<std::int64_t>(i);
+  };
+  // The owned rows, particle by particle, as records that name no local index.
+  const auto& b = m.bonds;
+  const auto& g = b.ghosts;
+  std::vector<std::uint8_t> rows;
+  for (std::size_t i = 0; i < owned; ++i) {
+    for (int a = 0; a < 3; ++a) append(rows, m.particles.site[3 * i + a]);
+    for (int a = 0; a < 3; ++a) append(rows, m.particles.position[3 * i + a]);
+    append(rows, m.particles.ply[i]);
+    for (int a = 0; a < 3; ++a) {
+      append(rows, m.boundary.dof_kind[3 * i + a]);
+      append(rows, m.boundary.prescribed_displacement[3 * i + a]);
+      append(rows, m.boundary.applied_force[3 * i + a]);
+    }
+    append(rows, b.row_begin[i + 1] - b.row_begin[i]);
+    for (std::uint32_t e = b.row_begin[i]; e < b.row_begin[i + 1]; ++e) {
+      append(rows, global(static_cast<std::size_t>(b.neighbour[e])));
+      append(rows, b.direction[e]);
+      if (!b.weight.empty()) append(rows, b.weight[e]);
+      if (!g.empty()) {  // the mirror rule's slot of this end: its weights and couplings
+        const std::uint32_t slot = g.slot[e];
+        append(rows, slot != 0);
+        if (slot == 0) continue;
+        append(rows, g.local_weight[slot]);
+        append(rows, g.sum_weight[slot]);
+        for (std::uint32_t c = g.cross_begin[slot]; c < g.cross_begin[slot + 1]; ++c) {
+          append(rows, b.direction[g.cross_end[c]]);  // a bond end of the same particle
+          append(rows, g.cross_weight[c]);
+        }
+      }
+    }
+  }
+  // The groups' members, by global index (a process's members are owned ones, in order).
+  std::vector<std::vector<std::int64_t>> members;
+  for (const auto& group : m.boundary.groups) {
+    auto& list = members.emplace_back();
+    for (const auto i : group.members) list.push_back(global(static_cast<std::size_t>(i)));
+  }
+  std::vector<std::span<const std::uint8_t>> parts{rows};
+  for (const auto& list : members) parts.push_back(bytes_of(std::span<const std::int64_t>(list)));
+  auto digests = xxh64_in_rank_order(part.collective, parts);
+  // What every process holds alike.
+  Fingerprint f;
+  const int grid[3] = {m.grid.nx, m.grid.ny, m.grid.nz};
+  f.add_bytes(grid, sizeof grid);
+  f.add_bytes(&m.grid.radius, sizeof m.grid.radius);
+  const std::uint64_t total = part.distributed() ? part.total_particles : m.particles.size();
+  f.add_bytes(&total, sizeof total);
+  f.add(m.constants.k);
+  f.add(m.constants.T);
+  f.add_bytes(m.constants.rest_length, sizeof m.constants.rest_length);
+  for (const auto& group : m.boundary.groups) {
+    f.add_bytes(group.name.data(), group.name.size());
+    f.add_bytes(group.prescription.data(), sizeof group.prescription);
+    f.add_bytes(group.value.data(), sizeof group.value);
+  }
+  f.add(digests);
+  return f.value();
+}
+
+ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
+                       const std::string& config_text, const std::vector<double>& critical,
+                       const LatticePart& part) {
+  ModelIdentity id;
+  id.version = LPM_VERSION;
+  id.title = scene.title;
+  id.config = scene.source.string();
+  id.scene_json = model_defining_json(config_text, id.config);
+  id.scene_hash = xxh64(id.scene_json.data(), id.scene_json.size());
+  id.model_fingerprint = partitioned_model_fingerprint(model, part);
+  id.fingerprint_kind = kRowsFingerprint;
+  // The owned rows' critical stretches are the whole lattice's in bond-end order: hashed along
+  // the processes, the single-process critical_hash.
+  const std::size_t owned_ends =
+      critical.empty()
+          ? 0
+          : model.bonds.row_begin[part.distributed() ? part.num_owned : model.particles.size()];
+  const auto digest = xxh64_in_rank_order(
+      part.collective, {bytes_of(std::span<const double>(critical.data(), owned_ends))});
+  id.critical_hash = critical.empty() ? 0 : digest[0];
+  id.particles =
+      static_cast<std::int64_t>(part.distributed() ? part.total_particles : model.particles.size());
+  id.bond_ends = static_cast<std::int64_t>(part.distributed() ? part.total_bond_ends
+                                                              : model.bonds.num_bond_ends());
+  id.increments = scene.increments;
+  for (const auto& g : model.boundary.groups) id.groups.push_back(g.name);
+  return id;
+}
+
 CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelIdentity& id,
                                  const RunState& s, double wall_seconds,
                                  std::span<const std::uint8_t> bond_state,
                                  const std::vector<VtkSeries::Entry>& vtk_entries) {
+  return write_checkpoint(path, id, s, wall_seconds, bond_state, vtk_entries, LatticePart{});
+}
+
+CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelIdentity& id,
+                                 const RunState& s, double wall_seconds,
+                                 std::span<const std::uint8_t> bond_state,
+                                 const std::vector<VtkSeries::Entry>& vtk_entries,
+                                 const LatticePart& part) {
   const auto start = std::chrono::steady_clock::now();
+#if defined(LPM_PARALLEL_HDF5)
+  H5Writer out = part.distributed() ? H5Writer(path, part.comm) : H5Writer(path);
+#else
+  if (part.distributed())
+    throw std::logic_error("a distributed checkpoint needs the MPI build (parallel HDF5)");
   H5Writer out(path);
+#endif
+  // An array split over the processes: each writes its owned slice (`per_owned` values per owned
+  // particle, or the owned rows' bond ends), checksummed as the whole payload.
+  auto put_split = [&](const std::string& name, auto values, std::size_t owned_count,
+                       std::uint64_t offset, std::uint64_t total) {
+    if (!part.distributed()) {
+      out.put(name, values);
+      return;
+    }
+#if defined(LPM_PARALLEL_HDF5)
+    const auto slice = values.first(owned_count);
+    const auto checksum = xxh64_in_rank_order(part.collective, {bytes_of(slice)})[0];
+    out.put_part(name, slice, offset, total, checksum);
+#else
+    (void)owned_count, (void)offset, (void)total;
+#endif
+  };
   out.put_string("kind", kKind);
   out.put_scalar("layout_version", kCheckpointLayoutVersion);
 
@@ -271,6 +433,8 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
   out.put_scalar("identity/bond_ends", id.bond_ends);
   out.put_scalar("identity/increments", id.increments);
   out.put_string("identity/groups", join(id.groups));
+  if (!id.fingerprint_kind.empty())
+    out.put_string("identity/fingerprint_kind", id.fingerprint_kind);
 
   // The run state (RunState::for_each_field): scalars and per-DOF arrays, the bond states,
   // then the history rows.
@@ -283,12 +447,14 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
     } else if constexpr (std::is_arithmetic_v<T>) {
       out.put_scalar(name, static_cast<std::int64_t>(value));
     } else if constexpr (std::is_same_v<T, std::vector<double>>) {
-      out.put(name, std::span<const double>(value));
+      put_split(name, std::span<const double>(value), 3 * part.num_owned, 3 * part.first_particle,
+                3 * part.total_particles);
     } else if constexpr (!kIsRows<T>) {
       static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
     }
   });
-  out.put("bonds/state", bond_state);
+  const std::size_t owned_ends = part.distributed() ? part.owned_bond_ends : 0;
+  put_split("bonds/state", bond_state, owned_ends, part.first_bond_end, part.total_bond_ends);
   RunState::for_each_field([&](const auto& field) {
     if constexpr (kIsRows<FieldType<decltype(field)>>)
       put_rows(out, std::string(field.name) + "/", s.*field.member);
@@ -313,6 +479,31 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
+  return read_checkpoint(path, LatticePart{});
+}
+
+void verify_slices(const Checkpoint& c, const LatticePart& part,
+                   const std::filesystem::path& path) {
+  if (!part.distributed()) return;
+  std::vector<std::span<const std::uint8_t>> slices;
+  for (const auto& [name, stored] : c.slice_checksums) {
+    if (name == "bonds/state")
+      slices.push_back(c.bond_state);
+    else if (name == "state/displacement")
+      slices.push_back(bytes_of(std::span<const double>(c.state.displacement)));
+    else if (name == "state/displacement_before")
+      slices.push_back(bytes_of(std::span<const double>(c.state.displacement_before)));
+    else
+      throw std::logic_error("verify_slices: no slice named " + name);
+  }
+  const auto digests = xxh64_in_rank_order(part.collective, slices);
+  for (std::size_t k = 0; k < digests.size(); ++k)
+    if (digests[k] != c.slice_checksums[k].second)
+      throw InputError(quoted(path) + ": dataset '" + c.slice_checksums[k].first +
+                       "' is corrupted (checksum mismatch)");
+}
+
+Checkpoint read_checkpoint(const std::filesystem::path& path, const LatticePart& part) {
   const H5Reader in(path);  // InputError: missing, not HDF5, truncated, damaged, no marker
   const std::string where = "checkpoint " + quoted(path);
   auto bad = [&](const std::string& what) { return InputError(where + ": " + what); };
@@ -337,6 +528,8 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
   id.bond_ends = in.scalar_i64("identity/bond_ends");
   id.increments = in.scalar_i64("identity/increments");
   id.groups = split(in.get_string("identity/groups"));
+  if (in.has("identity/fingerprint_kind"))
+    id.fingerprint_kind = in.get_string("identity/fingerprint_kind");
   if (xxh64(id.scene_json.data(), id.scene_json.size()) != id.scene_hash)
     throw bad("the stored scene does not match its hash (damaged or forged)");
   if (id.particles < 1 || id.bond_ends < 0 || id.increments < 1)
@@ -344,6 +537,16 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
 
   auto& s = c.state;
   const auto dofs = 3 * static_cast<std::size_t>(id.particles);
+  // A part reads its slices of a checkpoint of the same lattice; one of another size is left
+  // to check_compatible, which names what differs.
+  const bool same_size = static_cast<std::uint64_t>(id.particles) == part.total_particles &&
+                         static_cast<std::uint64_t>(id.bond_ends) == part.total_bond_ends;
+  auto split_array = [&](const std::string& name) {
+    if (!part.distributed()) return in.get_f64(name, dofs);
+    if (!same_size) return std::vector<double>{};
+    c.slice_checksums.emplace_back(name, in.stored_checksum(name));
+    return in.get_f64_part(name, 3 * part.first_particle, 3 * part.num_owned, dofs);
+  };
   RunState::for_each_field([&](const auto& field) {
     using T = FieldType<decltype(field)>;
     const std::string name = "state/" + std::string(field.name);
@@ -353,7 +556,7 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
     } else if constexpr (std::is_arithmetic_v<T>) {
       value = from_stored<T>(in.scalar_i64(name), name, where);
     } else if constexpr (std::is_same_v<T, std::vector<double>>) {
-      value = in.get_f64(name, dofs);
+      value = split_array(name);
     } else if constexpr (!kIsRows<T>) {
       static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
     }
@@ -365,7 +568,13 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
     throw bad("state/cut_level " + std::to_string(s.cut_level) + " is out of range");
   if (!(s.lambda >= 0 && s.lambda <= 1 && s.lambda_before >= 0 && s.lambda_before <= s.lambda))
     throw bad("the stored load factors are out of range");
-  c.bond_state = in.get_u8("bonds/state", static_cast<std::size_t>(id.bond_ends));
+  if (!part.distributed()) {
+    c.bond_state = in.get_u8("bonds/state", static_cast<std::size_t>(id.bond_ends));
+  } else if (same_size) {
+    c.slice_checksums.emplace_back("bonds/state", in.stored_checksum("bonds/state"));
+    c.bond_state = in.get_u8_part("bonds/state", part.first_bond_end, part.owned_bond_ends,
+                                  static_cast<std::size_t>(id.bond_ends));
+  }
 
   RunState::for_each_field([&](const auto& field) {
     using T = FieldType<decltype(field)>;
@@ -473,6 +682,12 @@ void check_compatible(const Checkpoint& c, const ModelIdentity& now,
                      std::to_string(now.bond_ends / 2) + " bonds, the checkpoint's had " +
                      std::to_string(was.particles) + " and " + std::to_string(was.bond_ends / 2) +
                      " (same config, but this program builds the model differently)");
+  if (was.fingerprint_kind != now.fingerprint_kind)
+    throw InputError(
+        where + ": its model fingerprint is of another kind ('" +
+        (was.fingerprint_kind.empty() ? std::string("whole arrays") : was.fingerprint_kind) +
+        "') than the one checked here; a checkpoint of the single-process build restarts in the "
+        "single-process lpm-dr only (docs/distributed.md, \"Checkpoints\")");
   if (was.model_fingerprint != now.model_fingerprint)
     throw InputError(
         where +

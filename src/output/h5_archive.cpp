@@ -1,6 +1,9 @@
 #include "lpm/output/h5_archive.hpp"
 
 #include <hdf5.h>
+// The streaming state's full type, so that it can be passed between processes
+// (xxh64_in_rank_order).
+#define XXH_STATIC_LINKING_ONLY
 #include <xxhash.h>
 
 #include <algorithm>
@@ -375,6 +378,55 @@ struct ReadContext {
   }
 
   template <class T>
+  std::vector<T> read_slice(const std::string& name, std::size_t offset, std::size_t count,
+                            std::size_t expected_total) const {
+    const ErrorSilencer silence;
+    const Dataset ds = open(name);
+    const Datatype type(H5Dget_type(ds.get()));
+    if (!type.valid()) throw error(name, with_reason("is corrupted (type unreadable)"));
+    if (H5Tequal(type.get(), TypeInfo<T>::file()) <= 0)
+      throw error(name, "holds " + describe_type(type.get()) + ", expected " + TypeInfo<T>::name +
+                            " values");
+    const Dataspace space(H5Dget_space(ds.get()));
+    if (!space.valid()) throw error(name, with_reason("is corrupted (shape unreadable)"));
+    hsize_t dims[1] = {0};
+    if (H5Sget_simple_extent_type(space.get()) != H5S_SIMPLE ||
+        H5Sget_simple_extent_ndims(space.get()) != 1)
+      throw error(name, "is not a one-dimensional array");
+    H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+    if (static_cast<std::size_t>(dims[0]) != expected_total)
+      throw error(name, "has " + std::to_string(dims[0]) + " values, expected " +
+                            std::to_string(expected_total));
+    if (offset + count > expected_total)
+      throw std::logic_error("read_slice: the slice lies outside the array");
+    std::vector<T> values(count);
+    if (count == 0) return values;
+    const hsize_t start[1] = {static_cast<hsize_t>(offset)};
+    const hsize_t length[1] = {static_cast<hsize_t>(count)};
+    const Dataspace memory(H5Screate_simple(1, length, nullptr));
+    if (!memory.valid() ||
+        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, length, nullptr) < 0 ||
+        H5Dread(ds.get(), TypeInfo<T>::memory(), memory.get(), space.get(), H5P_DEFAULT,
+                values.data()) < 0)
+      throw error(name, with_reason("is corrupted (cannot be read)"));
+    return values;
+  }
+
+  std::uint64_t checksum_of(const std::string& name) const {
+    const ErrorSilencer silence;
+    const Dataset ds = open(name);
+    if (H5Aexists(ds.get(), kChecksumAttribute) <= 0) {
+      H5Eclear2(H5E_DEFAULT);
+      throw error(name, "has no checksum (not written by lpm-dr?)");
+    }
+    const Attribute attr(H5Aopen(ds.get(), kChecksumAttribute, H5P_DEFAULT));
+    std::uint64_t stored = 0;
+    if (!attr.valid() || H5Aread(attr.get(), H5T_NATIVE_UINT64, &stored) < 0)
+      throw error(name, with_reason("is corrupted (checksum unreadable)"));
+    return stored;
+  }
+
+  template <class T>
   [[nodiscard]] std::size_t file_size_limit() const {
     return static_cast<std::size_t>(file_size / sizeof(T));
   }
@@ -413,14 +465,60 @@ std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed) noex
   return XXH64(data, size, seed);
 }
 
+std::vector<std::uint64_t> xxh64_in_rank_order(
+    const core::Collective* collective, const std::vector<std::span<const std::uint8_t>>& parts) {
+  static_assert(std::endian::native == std::endian::little,
+                "the slices are hashed as stored: little-endian");
+  std::vector<std::uint64_t> digests;
+  if (!collective) {
+    for (const auto& part : parts) digests.push_back(xxh64(part.data(), part.size()));
+    return digests;
+  }
+  // The states of the K streams side by side; a copy of the same binary's POD struct on every
+  // process, so its bytes mean the same there.
+  constexpr std::size_t kState = sizeof(XXH64_state_t);
+  std::vector<std::uint8_t> states(parts.size() * kState);
+  XXH64_state_t state;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    XXH64_reset(&state, 0);
+    std::memcpy(states.data() + k * kState, &state, kState);
+  }
+  states = collective->fold_in_rank_order(std::move(states), [&](std::vector<std::uint8_t>& s) {
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      std::memcpy(&state, s.data() + k * kState, kState);
+      XXH64_update(&state, parts[k].data(), parts[k].size());
+      std::memcpy(s.data() + k * kState, &state, kState);
+    }
+  });
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    std::memcpy(&state, states.data() + k * kState, kState);
+    digests.push_back(XXH64_digest(&state));
+  }
+  return digests;
+}
+
 // ---------------------------------------------------------------------------------------------
 // H5Writer
 
 namespace {
 
+/// How a dataset's values reach the file: from this process alone, or (a distributed archive)
+/// collectively, process 0's whole values or each process's slice [offset, offset + count) of
+/// `total`.
+struct Transfer {
+  bool collective = false;
+  int rank = 0;
+  bool slice = false;
+  std::uint64_t offset = 0, total = 0;
+#if defined(LPM_PARALLEL_HDF5)
+  MPI_Comm comm = MPI_COMM_NULL;
+#endif
+};
+
 template <class T>
 void write_dataset(hid_t file, const std::string& name, const T* data, std::size_t count,
-                   bool scalar, hid_t file_type, hid_t memory_type, std::uint64_t checksum) {
+                   bool scalar, hid_t file_type, hid_t memory_type, std::uint64_t checksum,
+                   const Transfer& transfer = {}) {
   require_valid_name(name);
   if (link_exists(file, name))
     throw std::invalid_argument("archive entry '" + name + "' was already written");
@@ -445,15 +543,48 @@ void write_dataset(hid_t file, const std::string& name, const T* data, std::size
   } else if (count == 0 && std::is_same_v<T, char>) {
     space = Dataspace(H5Screate(H5S_NULL));
   } else {
-    const hsize_t dims[1] = {static_cast<hsize_t>(count)};
+    const hsize_t dims[1] = {static_cast<hsize_t>(transfer.slice ? transfer.total : count)};
     space = Dataspace(H5Screate_simple(1, dims, nullptr));
   }
   if (!space.valid()) throw std::runtime_error("cannot create dataspace");
   const Dataset ds(
       H5Dcreate2(file, name.c_str(), file_type, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
   if (!ds.valid()) throw std::runtime_error("cannot create the dataset");
-  if (count > 0 && H5Dwrite(ds.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
-    throw std::runtime_error("cannot write the data");
+  if (!transfer.collective) {
+    if (count > 0 && H5Dwrite(ds.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+      throw std::runtime_error("cannot write the data");
+  } else if (transfer.slice ? transfer.total > 0 : count > 0) {  // all processes alike
+#if defined(LPM_PARALLEL_HDF5)
+    // Process 0's values are stored: its checksum goes with them (a process's own clock, say,
+    // makes its wall times differ).
+    if (!transfer.slice) MPI_Bcast(&checksum, 1, MPI_UINT64_T, 0, transfer.comm);
+    // Every process takes part in the collective write: with its slice, or with process 0's
+    // values (the others select nothing).
+    const PropertyList dxpl(H5Pcreate(H5P_DATASET_XFER));
+    if (!dxpl.valid() || H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE) < 0)
+      throw std::runtime_error("cannot create the transfer properties");
+    const Dataspace file_space(H5Dget_space(ds.get()));
+    const hsize_t mem_dims[1] = {std::max<hsize_t>(static_cast<hsize_t>(count), 1)};
+    const Dataspace memory_space(scalar ? H5Screate(H5S_SCALAR)
+                                        : H5Screate_simple(1, mem_dims, nullptr));
+    if (!file_space.valid() || !memory_space.valid())
+      throw std::runtime_error("cannot create dataspace");
+    const bool writes = transfer.slice ? count > 0 : transfer.rank == 0;
+    if (!writes) {
+      H5Sselect_none(file_space.get());
+      H5Sselect_none(memory_space.get());
+    } else if (transfer.slice) {
+      const hsize_t start[1] = {static_cast<hsize_t>(transfer.offset)};
+      const hsize_t length[1] = {static_cast<hsize_t>(count)};
+      if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, length, nullptr) <
+          0)
+        throw std::runtime_error("cannot select the slice");
+    }
+    if (H5Dwrite(ds.get(), memory_type, memory_space.get(), file_space.get(), dxpl.get(), data) < 0)
+      throw std::runtime_error("cannot write the data");
+#else
+    throw std::logic_error("a collective write needs parallel HDF5");
+#endif
   }
   write_attribute(ds.get(), kChecksumAttribute, H5T_STD_U64LE, H5T_NATIVE_UINT64, &checksum);
 }
@@ -479,6 +610,67 @@ H5Writer::H5Writer(std::filesystem::path target) : target_(std::move(target)) {
   owns_temporary_ = true;
 }
 
+#if defined(LPM_PARALLEL_HDF5)
+H5Writer::H5Writer(std::filesystem::path target, MPI_Comm comm)
+    : target_(std::move(target)), comm_(comm) {
+  MPI_Comm_rank(comm_, &rank_);
+  agreed(
+      [&] {
+        if (target_.empty()) throw RunError("cannot write an archive: empty file name");
+        std::error_code ec;
+        if (std::filesystem::is_directory(target_, ec))
+          throw RunError("cannot write archive " + quoted(target_) + ": it is a directory");
+      },
+      "check the archive's name");
+  // One temporary for all: process 0's name (it carries process 0's id).
+  std::string name = rank_ == 0 ? temporary_path_for(target_).string() : std::string();
+  int length = static_cast<int>(name.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, comm_);
+  name.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(name.data(), length, MPI_CHAR, 0, comm_);
+  temporary_ = name;
+  agreed(
+      [&] {
+        const ErrorSilencer silence;
+        const PropertyList fapl = file_access_properties();
+        if (!fapl.valid() || H5Pset_fapl_mpio(fapl.get(), comm_, MPI_INFO_NULL) < 0)
+          throw RunError(with_reason("cannot write archive " + quoted(target_)));
+        file_ = H5Fcreate(temporary_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
+        if (file_ < 0) {
+          file_ = -1;
+          throw RunError(with_reason("cannot create archive " + quoted(target_) + " (temporary " +
+                                     quoted(temporary_) + ")"));
+        }
+      },
+      "create archive " + quoted(target_));
+  owns_temporary_ = rank_ == 0;
+}
+#endif
+
+void H5Writer::agreed(const std::function<void()>& work, const std::string& what) {
+#if defined(LPM_PARALLEL_HDF5)
+  if (comm_ != MPI_COMM_NULL) {
+    std::string error;
+    try {
+      work();
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (error.empty()) error = "unknown error";
+    }
+    int failed = error.empty() ? 0 : 1, any = 0;
+    MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, comm_);
+    if (any != 0)
+      throw RunError(error.empty()
+                         ? "archive " + quoted(target_) + ": another process failed to " + what
+                         : error);
+    return;
+  }
+#else
+  (void)what;
+#endif
+  work();
+}
+
 H5Writer::~H5Writer() {
   abandon();
 }
@@ -488,7 +680,14 @@ H5Writer::H5Writer(H5Writer&& other) noexcept
       temporary_(std::move(other.temporary_)),
       file_(std::exchange(other.file_, -1)),
       committed_(other.committed_),
-      owns_temporary_(std::exchange(other.owns_temporary_, false)) {}
+      owns_temporary_(std::exchange(other.owns_temporary_, false))
+#if defined(LPM_PARALLEL_HDF5)
+      ,
+      comm_(other.comm_),
+      rank_(other.rank_)
+#endif
+{
+}
 
 H5Writer& H5Writer::operator=(H5Writer&& other) noexcept {
   if (this != &other) {
@@ -498,6 +697,10 @@ H5Writer& H5Writer::operator=(H5Writer&& other) noexcept {
     file_ = std::exchange(other.file_, -1);
     committed_ = other.committed_;
     owns_temporary_ = std::exchange(other.owns_temporary_, false);
+#if defined(LPM_PARALLEL_HDF5)
+    comm_ = other.comm_;
+    rank_ = other.rank_;
+#endif
   }
   return *this;
 }
@@ -527,11 +730,12 @@ namespace {
 
 template <class T>
 void put_array(hid_t file, const std::filesystem::path& target, const std::string& name,
-               std::span<const T> values, bool scalar = false) {
+               std::span<const T> values, bool scalar, const Transfer& transfer,
+               std::uint64_t checksum) {
   const ErrorSilencer silence;
   try {
     write_dataset(file, name, values.data(), values.size(), scalar, TypeInfo<T>::file(),
-                  TypeInfo<T>::memory(), checksum_le(values));
+                  TypeInfo<T>::memory(), checksum, transfer);
   } catch (const std::runtime_error& e) {
     throw RunError(with_reason("cannot write dataset '" + name + "' to archive " + quoted(target) +
                                ": " + e.what()));
@@ -540,37 +744,74 @@ void put_array(hid_t file, const std::filesystem::path& target, const std::strin
 
 }  // namespace
 
-void H5Writer::put(const std::string& name, std::span<const double> values) {
-  require_open("put '" + name + "'");
-  put_array(file_, target_, name, values);
-}
-void H5Writer::put(const std::string& name, std::span<const std::int64_t> values) {
-  require_open("put '" + name + "'");
-  put_array(file_, target_, name, values);
-}
-void H5Writer::put(const std::string& name, std::span<const std::int32_t> values) {
-  require_open("put '" + name + "'");
-  put_array(file_, target_, name, values);
-}
-void H5Writer::put(const std::string& name, std::span<const std::uint8_t> values) {
-  require_open("put '" + name + "'");
-  put_array(file_, target_, name, values);
-}
-void H5Writer::put(const std::string& name, std::span<const std::uint64_t> values) {
-  require_open("put '" + name + "'");
-  put_array(file_, target_, name, values);
-}
+#if defined(LPM_PARALLEL_HDF5)
+#define LPM_H5_TRANSFER \
+  Transfer { comm_ != MPI_COMM_NULL, rank_, false, 0, 0, comm_ }
+#else
+#define LPM_H5_TRANSFER \
+  Transfer {}
+#endif
+
+#define LPM_H5_PUT(T)                                                                           \
+  void H5Writer::put(const std::string& name, std::span<const T> values) {                      \
+    require_open("put '" + name + "'");                                                         \
+    agreed(                                                                                     \
+        [&] {                                                                                   \
+          put_array(file_, target_, name, values, false, LPM_H5_TRANSFER, checksum_le(values)); \
+        },                                                                                      \
+        "write '" + name + "'");                                                                \
+  }
+LPM_H5_PUT(double)
+LPM_H5_PUT(std::int64_t)
+LPM_H5_PUT(std::int32_t)
+LPM_H5_PUT(std::uint8_t)
+LPM_H5_PUT(std::uint64_t)
+#undef LPM_H5_PUT
+
 void H5Writer::put_scalar(const std::string& name, double value) {
   require_open("put '" + name + "'");
-  put_array(file_, target_, name, std::span<const double>(&value, 1), true);
+  const std::span<const double> values(&value, 1);
+  agreed(
+      [&] { put_array(file_, target_, name, values, true, LPM_H5_TRANSFER, checksum_le(values)); },
+      "write '" + name + "'");
 }
 void H5Writer::put_scalar(const std::string& name, std::int64_t value) {
   require_open("put '" + name + "'");
-  put_array(file_, target_, name, std::span<const std::int64_t>(&value, 1), true);
+  const std::span<const std::int64_t> values(&value, 1);
+  agreed(
+      [&] { put_array(file_, target_, name, values, true, LPM_H5_TRANSFER, checksum_le(values)); },
+      "write '" + name + "'");
 }
+
+#if defined(LPM_PARALLEL_HDF5)
+void H5Writer::put_part(const std::string& name, std::span<const double> part, std::uint64_t offset,
+                        std::uint64_t total, std::uint64_t checksum) {
+  require_open("put '" + name + "'");
+  agreed(
+      [&] {
+        put_array(file_, target_, name, part, false,
+                  Transfer{comm_ != MPI_COMM_NULL, rank_, true, offset, total, comm_}, checksum);
+      },
+      "write '" + name + "'");
+}
+void H5Writer::put_part(const std::string& name, std::span<const std::uint8_t> part,
+                        std::uint64_t offset, std::uint64_t total, std::uint64_t checksum) {
+  require_open("put '" + name + "'");
+  agreed(
+      [&] {
+        put_array(file_, target_, name, part, false,
+                  Transfer{comm_ != MPI_COMM_NULL, rank_, true, offset, total, comm_}, checksum);
+      },
+      "write '" + name + "'");
+}
+#endif
 
 void H5Writer::put_string(const std::string& name, const std::string& value) {
   require_open("put '" + name + "'");
+  agreed([&] { write_string(name, value); }, "write '" + name + "'");
+}
+
+void H5Writer::write_string(const std::string& name, const std::string& value) {
   const ErrorSilencer silence;
   try {
     if (value.size() > std::numeric_limits<std::uint32_t>::max()) {
@@ -579,7 +820,7 @@ void H5Writer::put_string(const std::string& name, const std::string& value) {
     const Datatype type = fixed_string_type(value.size());
     if (!type.valid()) throw std::runtime_error("cannot create the string type");
     write_dataset(file_, name, value.data(), value.size(), !value.empty(), type.get(), type.get(),
-                  xxh64(value.data(), value.size()));
+                  xxh64(value.data(), value.size()), LPM_H5_TRANSFER);
   } catch (const std::runtime_error& e) {
     throw RunError(with_reason("cannot write dataset '" + name + "' to archive " + quoted(target_) +
                                ": " + e.what()));
@@ -589,20 +830,40 @@ void H5Writer::put_string(const std::string& name, const std::string& value) {
 void H5Writer::commit() {
   require_open("commit");
   const ErrorSilencer silence;
-  try {
-    const Datatype marker_type = fixed_string_type(std::strlen(kFormatMarker));
-    if (!marker_type.valid()) throw std::runtime_error("cannot create the string type");
-    write_attribute(file_, kFormatAttribute, marker_type.get(), marker_type.get(), kFormatMarker);
-    const std::int64_t version = kArchiveFormatVersion;
-    write_attribute(file_, kFormatVersionAttribute, H5T_STD_I64LE, H5T_NATIVE_INT64, &version);
-    if (H5Fflush(file_, H5F_SCOPE_LOCAL) < 0) throw std::runtime_error("flush failed (disk full?)");
-  } catch (const std::runtime_error& e) {
-    throw RunError(with_reason("cannot finish archive " + quoted(target_) + ": " + e.what()));
-  }
-  const herr_t closed = H5Fclose(std::exchange(file_, -1));
-  if (closed < 0)
-    throw RunError(with_reason("cannot close archive " + quoted(temporary_) + " (disk full?)"));
-  commit_file(temporary_, target_);  // fsync + atomic rename; RunError on failure
+  agreed(
+      [&] {
+        try {
+          const Datatype marker_type = fixed_string_type(std::strlen(kFormatMarker));
+          if (!marker_type.valid()) throw std::runtime_error("cannot create the string type");
+          write_attribute(file_, kFormatAttribute, marker_type.get(), marker_type.get(),
+                          kFormatMarker);
+          const std::int64_t version = kArchiveFormatVersion;
+          write_attribute(file_, kFormatVersionAttribute, H5T_STD_I64LE, H5T_NATIVE_INT64,
+                          &version);
+          if (H5Fflush(file_, H5F_SCOPE_LOCAL) < 0)
+            throw std::runtime_error("flush failed (disk full?)");
+        } catch (const std::runtime_error& e) {
+          throw RunError(with_reason("cannot finish archive " + quoted(target_) + ": " + e.what()));
+        }
+      },
+      "finish the archive");
+  agreed(
+      [&] {
+        const herr_t closed = H5Fclose(std::exchange(file_, -1));  // collective when distributed
+        if (closed < 0)
+          throw RunError(
+              with_reason("cannot close archive " + quoted(temporary_) + " (disk full?)"));
+      },
+      "close the archive");
+  bool renames = true;  // a distributed archive: process 0, once every process closed it
+#if defined(LPM_PARALLEL_HDF5)
+  renames = comm_ == MPI_COMM_NULL || rank_ == 0;
+#endif
+  agreed(
+      [&] {
+        if (renames) commit_file(temporary_, target_);  // fsync + atomic rename; RunError
+      },
+      "rename the archive");
   committed_ = true;
   owns_temporary_ = false;
 }
@@ -759,6 +1020,26 @@ LPM_H5_GETTERS(i32, std::int32_t)
 LPM_H5_GETTERS(u8, std::uint8_t)
 LPM_H5_GETTERS(u64, std::uint64_t)
 #undef LPM_H5_GETTERS
+
+std::vector<double> H5Reader::get_f64_part(const std::string& name, std::size_t offset,
+                                           std::size_t count, std::size_t expected_total) const {
+  require_reader_open(file_, path_);
+  return ReadContext{path_, file_, file_size_}.read_slice<double>(name, offset, count,
+                                                                  expected_total);
+}
+
+std::vector<std::uint8_t> H5Reader::get_u8_part(const std::string& name, std::size_t offset,
+                                                std::size_t count,
+                                                std::size_t expected_total) const {
+  require_reader_open(file_, path_);
+  return ReadContext{path_, file_, file_size_}.read_slice<std::uint8_t>(name, offset, count,
+                                                                        expected_total);
+}
+
+std::uint64_t H5Reader::stored_checksum(const std::string& name) const {
+  require_reader_open(file_, path_);
+  return ReadContext{path_, file_, file_size_}.checksum_of(name);
+}
 
 std::string H5Reader::get_string(const std::string& name) const {
   require_reader_open(file_, path_);

@@ -91,14 +91,22 @@ class VtkOutput : public RunObserver {
   double seconds_ = 0;
 };
 
+/// The checkpoint identity of `model` built from the config file `config` (read again here):
+/// the single-process one, or with `part` a distributed run's (collective, docs/distributed.md
+/// "Checkpoints"). InputError for inconsistent failure data.
+output::ModelIdentity checkpoint_identity(const Model& model, const std::filesystem::path& config,
+                                          const output::LatticePart* part = nullptr);
+
 /// checkpoint.h5 every output.checkpoint_every increments and after the last one (with
 /// `keep_checkpoints` also kept as checkpoint_NNNNNN.h5), after a stop signal, and the last good
 /// state (the start, or the last accepted increment) after a RunError.
 class CheckpointOutput : public RunObserver {
  public:
+  /// `part`: a distributed run's, whose processes write every checkpoint together into one file
+  /// (the kept copies are made by process 0).
   CheckpointOutput(const Model& model, output::ModelIdentity identity,
                    const std::filesystem::path& directory, bool keep_checkpoints, bool quiet,
-                   const VtkOutput& vtk);
+                   const VtkOutput& vtk, output::LatticePart part = {});
 
   /// The state a run starts from is good, too.
   void started(const Simulation& sim) override { remember_good_state(sim, false); }
@@ -127,6 +135,7 @@ class CheckpointOutput : public RunObserver {
   std::filesystem::path directory_, path_;
   bool keep_, quiet_;
   const VtkOutput& vtk_;
+  output::LatticePart part_;
   RunState good_;
   std::vector<std::uint8_t> good_bonds_;
   double good_wall_ = 0;

@@ -5,6 +5,7 @@
 // (a null pointer wherever one is taken); the MPI implementation is distributed/communicator.hpp.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace lpm::core {
@@ -34,6 +35,13 @@ class Collective {
   /// that each particle's flags are the union of what any process set on any copy of it (the
   /// failure protocol's bond states and fragment labels, failure/shared_lattice.hpp).
   virtual void merge_ghost_flags(std::uint32_t* flags) const = 0;
+  /// A fold over the global order that cannot be split, such as a streaming hash: process r
+  /// receives `state` as process r − 1 left it (process 0 starts from its own), lets `step`
+  /// change it (the same size on every process) and passes it on; every process returns the
+  /// last process's result. P − 1 messages in sequence, then one broadcast.
+  virtual std::vector<std::uint8_t> fold_in_rank_order(
+      std::vector<std::uint8_t> state,
+      const std::function<void(std::vector<std::uint8_t>&)>& step) const = 0;
 };
 
 }  // namespace lpm::core

@@ -32,6 +32,11 @@ class Communicator final : public core::Collective {
   std::int64_t sum(std::int64_t value) const override;
   double max(double value) const override;
   void merge_ghost_flags(std::uint32_t* flags) const override;
+  std::vector<std::uint8_t> fold_in_rank_order(
+      std::vector<std::uint8_t> state,
+      const std::function<void(std::vector<std::uint8_t>&)>& step) const override;
+  /// The MPI communicator, for collective file output (parallel HDF5).
+  MPI_Comm mpi_comm() const { return comm_; }
 
   /// Bytes one exchange of `width` doubles per particle receives on this process.
   std::int64_t halo_bytes(int width) const;

@@ -29,16 +29,35 @@
 //   vtk/       times, files: the .pvd entries written up to this state
 // Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 1):
 // bump kCheckpointLayoutVersion with it, and refuse or convert the older layout in read_checkpoint.
+//
+// A distributed run (docs/distributed.md, "Checkpoints") writes the same layout into one file
+// through parallel HDF5, every dataset keyed by global order: state/displacement and
+// state/displacement_before hold 3 values per particle of the whole lattice, bonds/state one per
+// bond end of the whole lattice in the single-process order (rows in global particle order, each
+// sorted by direction), each process writing its owned particles' slice; their checksums are
+// the XXH64 of the whole payload (output::xxh64_in_rank_order), so they do not depend on the
+// number of processes. The rest is every process's common values, written by process 0. Its
+// identity differs in one dataset: identity/model_fingerprint is partitioned_model_fingerprint
+// (a single process cannot form the other one's global arrays without the whole lattice, nor a
+// part the single-process one), named by identity/fingerprint_kind = "rows in global order";
+// a single-process checkpoint has no fingerprint_kind. Any number of processes, and the
+// single-process build, restart from it.
 #include <cstdint>
 #include <filesystem>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lpm/config/scene.hpp"
+#include "lpm/core/collective.hpp"
 #include "lpm/output/model_parts.hpp"
 #include "lpm/output/run_state.hpp"
 #include "lpm/output/vtk.hpp"
+
+#if defined(LPM_PARALLEL_HDF5)
+#include <mpi.h>
+#endif
 
 namespace lpm::output {
 
@@ -55,7 +74,42 @@ struct ModelIdentity {
   std::uint64_t critical_hash = 0;      // critical stretches (0 when failure is disabled)
   std::int64_t particles = 0, bond_ends = 0, increments = 0;
   std::vector<std::string> groups;
+  std::string fingerprint_kind;  // "" (model_fingerprint) or kRowsFingerprint
 };
+
+/// identity/fingerprint_kind of a checkpoint whose model_fingerprint is
+/// partitioned_model_fingerprint.
+inline constexpr const char* kRowsFingerprint = "rows in global order";
+
+/// Which part of the whole lattice a process's model is (a distributed run): its owned particles
+/// (the first num_owned in its store) are the global ones [first_particle, first_particle +
+/// num_owned), their rows' bond ends the global bond ends [first_bond_end, ...). `collective`
+/// null: the model is the whole lattice (the other fields are then unused).
+struct LatticePart {
+  const core::Collective* collective = nullptr;
+  const std::int64_t* global_index = nullptr;  // per stored particle
+  std::size_t num_owned = 0;
+  std::size_t owned_bond_ends = 0;  // the owned rows' bond ends, first in the store's table
+  std::uint64_t first_particle = 0, total_particles = 0;
+  std::uint64_t first_bond_end = 0, total_bond_ends = 0;
+#if defined(LPM_PARALLEL_HDF5)
+  MPI_Comm comm = MPI_COMM_NULL;  // the processes that write a checkpoint together
+#endif
+  bool distributed() const {
+    return collective != nullptr;
+  }
+};
+
+/// The part of `model` that this process owns; collective: every process calls it.
+LatticePart lattice_part(const ModelParts& model, const core::Collective& collective,
+                         const std::int64_t* global_index);
+
+/// XXH64 fingerprint of the model as rows in global particle order (each owned particle's
+/// site, position, ply, prescriptions and bond row with global neighbour indices, surface
+/// weights and mirror couplings; the groups' members by global index; the grid, the constants and
+/// the groups' prescriptions): the same for any number of processes, and computed by a single
+/// process with `part` = {} (collective: every process calls it).
+std::uint64_t partitioned_model_fingerprint(const ModelParts& model, const LatticePart& part);
 
 /// The model-defining part of a config text, canonical (see above). InputError for bad JSON.
 std::string model_defining_json(const std::string& config_text, const std::string& file);
@@ -71,11 +125,21 @@ std::uint64_t critical_hash(const std::vector<double>& critical);
 ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
                        const std::string& config_text, const std::vector<double>& critical);
 
+/// Identity of a process's part (a distributed run; collective): whole-lattice counts,
+/// partitioned_model_fingerprint and the critical stretches' hash of the whole lattice.
+ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
+                       const std::string& config_text, const std::vector<double>& critical,
+                       const LatticePart& part);
+
 struct Checkpoint {
   ModelIdentity identity;
   RunState state;  // state.wall_offset = wall seconds spent up to the checkpoint
+  // Read for a part (read_checkpoint with a LatticePart): the owned slices only, the state's
+  // arrays 3 values per owned particle, the bond states those of the owned rows.
   std::vector<std::uint8_t> bond_state;
   std::vector<VtkSeries::Entry> vtk_entries;
+  // The datasets read as slices and their stored checksums, which verify_slices checks.
+  std::vector<std::pair<std::string, std::uint64_t>> slice_checksums;
 };
 
 struct CheckpointStats {
@@ -91,10 +155,29 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
                                  std::span<const std::uint8_t> bond_state,
                                  const std::vector<VtkSeries::Entry>& vtk_entries);
 
+/// The same from every process of a distributed run into one file (parallel HDF5; collective):
+/// each writes its owned slices of the per-particle and per-bond-end arrays (`state`'s arrays and
+/// `bond_state` are its store's, owned first). RunError on every process if any fails.
+CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelIdentity& identity,
+                                 const RunState& state, double wall_seconds,
+                                 std::span<const std::uint8_t> bond_state,
+                                 const std::vector<VtkSeries::Entry>& vtk_entries,
+                                 const LatticePart& part);
+
 /// Read and check a checkpoint's integrity and internal consistency. InputError naming the file
 /// and what is wrong: missing, not HDF5, truncated, corrupted (checksum), not a run checkpoint,
 /// a newer layout, inconsistent sizes or values.
 Checkpoint read_checkpoint(const std::filesystem::path& path);
+
+/// A process's part of a checkpoint (of any number of processes, or of one): its owned slices of
+/// the split arrays, unverified (no communication: an error is this process's alone), and the
+/// rest whole. Then verify_slices.
+Checkpoint read_checkpoint(const std::filesystem::path& path, const LatticePart& part);
+
+/// The slices' checksums over every process (collective; the same verdict on every process):
+/// InputError naming the dataset whose whole payload does not match its stored checksum.
+void verify_slices(const Checkpoint& checkpoint, const LatticePart& part,
+                   const std::filesystem::path& path);
 
 /// InputError unless `checkpoint` belongs to the model `current` describes: names a checkpoint
 /// of a different scene, an edited model (with the changed config keys), another program
