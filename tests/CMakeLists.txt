@@ -85,15 +85,19 @@ if(LPM_WITH_MPI)
                    --mpirun ${MPIEXEC_EXECUTABLE} --binary $<TARGET_FILE:lpm-dr>
                    --serial $<TARGET_FILE:lpm-dr-serial> --config ${mpi_scene} --np 2
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/vtk)
+  # Checkpoints through parallel HDF5: written on 2 processes after bonds broke, restarted on 3,
+  # on 1 and in the single-process build, each history bitwise the uninterrupted one's; the
+  # single-process build's checkpoint and a truncated one refused by every process.
+  add_test(NAME mpi/checkpoint-restarts-on-other-ranks
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/distributed/compare_restart.py
+                   --mpirun ${MPIEXEC_EXECUTABLE} --binary $<TARGET_FILE:lpm-dr>
+                   --serial $<TARGET_FILE:lpm-dr-serial> --config ${mpi_failure_scene} --np 2
+                   --restart-ranks 3 1 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/restart)
   add_test(NAME mpi/refuses-vtk-broken-bond-lines
            COMMAND ${mpi_compare} refuse ${mpi_common} --set output.vtk_every=1
                    --set output.broken_bonds=true --expect "output.broken_bonds"
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/lines)
   # What is still not distributed, in a failure run: refused on every process.
-  add_test(NAME mpi/refuses-checkpoints
-           COMMAND ${mpi_compare} refuse ${mpi_failure} --set output.checkpoint_every=5
-                   --expect "output.checkpoint_every"
-                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/checkpoints)
   add_test(NAME mpi/refuses-a-newton-method
            COMMAND ${mpi_compare} refuse ${mpi_failure} --set "solver.method=\"newton-pcg\""
                    --expect "solver.method" --workdir ${CMAKE_CURRENT_BINARY_DIR}/mpi/newton)
@@ -125,7 +129,8 @@ if(LPM_WITH_MPI)
                        mpi/vtk-pieces-hold-the-serial-snapshots mpi/refuses-vtk-broken-bond-lines
                        mpi/refuses-an-error-one-process-finds
                        mpi/failure-ranks-give-the-serial-history mpi/failure-crack-across-ranks
-                       mpi/refuses-checkpoints mpi/refuses-a-newton-method mpi/refuses-contact
+                       mpi/checkpoint-restarts-on-other-ranks mpi/refuses-a-newton-method
+                       mpi/refuses-contact
                        mpi/refuses-a-no-fail-zone-on-no-particle
                        mpi/refuses-more-ranks-than-blocks mpi/refuses-bad-config
                        mpi/refuses-a-group-on-no-particle

@@ -195,8 +195,10 @@ Model build_model(const config::Scene& scene, const ModelPart* part) {
                               std::move(axis_stiffness), g.spacing());
   }
   for (std::size_t k = 0; k < scene.failure.no_fail.size(); ++k) {
+    // A bond's critical stretch reads both of its ends, which may be a ghost of a distributed
+    // part: the zone's ghosts count too (in one process there are none).
     const auto members =
-        loading::select_region(scene.failure.no_fail[k], model.grid, model.particles);
+        loading::select_region_stored(scene.failure.no_fail[k], model.grid, model.particles);
     if (!part) check_no_fail_members(k, static_cast<std::int64_t>(members.size()));
     model.no_fail.resize(model.particles.size(), 0);
     for (const auto i : members) model.no_fail[static_cast<std::size_t>(i)] = 1;

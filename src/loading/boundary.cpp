@@ -7,12 +7,14 @@
 
 namespace lpm::loading {
 
-std::vector<std::int32_t> select_region(const config::RegionSpec& region, const lattice::Grid& grid,
-                                        const lattice::ParticleStore& particles) {
+namespace {
+
+std::vector<std::int32_t> select_among(const config::RegionSpec& region, const lattice::Grid& grid,
+                                       const lattice::ParticleStore& particles, std::size_t count) {
   std::vector<std::int32_t> members;
   const int n[3] = {grid.nx, grid.ny, grid.nz};
   const double tol = 1e-9 * grid.spacing();
-  for (std::size_t i = 0; i < particles.num_owned; ++i) {
+  for (std::size_t i = 0; i < count; ++i) {
     bool in = false;
     if (region.kind == config::RegionSpec::Kind::face) {
       const int k = particles.site[3 * i + region.axis];
@@ -27,6 +29,19 @@ std::vector<std::int32_t> select_region(const config::RegionSpec& region, const 
     if (in) members.push_back(static_cast<std::int32_t>(i));
   }
   return members;
+}
+
+}  // namespace
+
+std::vector<std::int32_t> select_region(const config::RegionSpec& region, const lattice::Grid& grid,
+                                        const lattice::ParticleStore& particles) {
+  return select_among(region, grid, particles, particles.num_owned);
+}
+
+std::vector<std::int32_t> select_region_stored(const config::RegionSpec& region,
+                                               const lattice::Grid& grid,
+                                               const lattice::ParticleStore& particles) {
+  return select_among(region, grid, particles, particles.size());
 }
 
 namespace {

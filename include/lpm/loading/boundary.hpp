@@ -42,9 +42,14 @@ inline bool has_prescribed_dof(const Boundary& boundary, std::size_t i) {
                                          const lattice::ParticleStore& particles, std::int32_t p,
                                          const config::GroupSpec& other);
 
-/// Particles selected by a region (face layers are counted in lattice layers).
+/// Owned particles selected by a region (face layers are counted in lattice layers).
 std::vector<std::int32_t> select_region(const config::RegionSpec& region, const lattice::Grid& grid,
                                         const lattice::ParticleStore& particles);
+/// Every stored particle a region selects, a distributed part's ghosts included: for what a
+/// process reads at both ends of a bond (failure.no_fail, docs/distributed.md).
+std::vector<std::int32_t> select_region_stored(const config::RegionSpec& region,
+                                               const lattice::Grid& grid,
+                                               const lattice::ParticleStore& particles);
 
 /// Build the prescriptions. A force component is spread over the members in proportion to the
 /// group's distribution profile at their reference (x, y) (uniform: evenly) so that the members'

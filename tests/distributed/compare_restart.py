@@ -1,0 +1,152 @@
+#!/usr/bin/python3
+"""mpi test (docs/distributed.md, "Checkpoints"): a checkpoint written by a distributed run is one
+file that restarts on another number of processes, and on the single-process build, bitwise.
+
+1. The scene runs uninterrupted in the single-process build (the reference history) and on
+   --np processes with output.checkpoint_every = 1 and --keep-checkpoints; its history must be
+   the reference's.
+2. From the kept checkpoint of the last increment before the end whose history row holds broken
+   bonds (so the restart carries damage; the scene must have one), the run is resumed with
+   --restart on each of --restart-ranks processes and with lpm-dr-serial: every history.csv
+   must be the reference's, row for row, every column but wall_seconds compared as text (%.17g
+   round-trips a double: the same text is the same bits).
+3. Refusals, every process exiting 2 with one message naming --restart: the single-process
+   build's checkpoint (its fingerprint is of whole arrays), and the distributed checkpoint cut
+   to half its length.
+"""
+import argparse
+import csv
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+
+def mpi_env():
+    env = dict(os.environ, OMP_WAIT_POLICY="passive")
+    if os.geteuid() == 0:  # CI containers run as root; OpenMPI's mpirun refuses that unless told
+        env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    return env
+
+
+def run(cmd, expect=0):
+    r = subprocess.run(cmd, capture_output=True, text=True, env=mpi_env())
+    if expect is not None and r.returncode != expect:
+        sys.exit(f"{' '.join(cmd)}: exit {r.returncode}, expected {expect}\n{r.stdout}\n{r.stderr}")
+    return r
+
+
+def history(directory):
+    with open(directory / "history.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    keep = [k for k, name in enumerate(header) if name != "wall_seconds"]
+    return [header[k] for k in keep], [[row[k] for k in keep] for row in body]
+
+
+def differences(label, got, reference):
+    header, rows = got
+    ref_header, ref_rows = reference
+    out = []
+    if header != ref_header:
+        out.append(f"{label}: header differs")
+    if len(rows) != len(ref_rows):
+        out.append(f"{label}: {len(rows)} rows, the reference {len(ref_rows)}")
+    for k, (a, b) in enumerate(zip(rows, ref_rows)):
+        for name, x, y in zip(header, a, b):
+            if x != y:
+                out.append(f"{label}: row {k + 1} {name}: {x} != {y}")
+    return out
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--mpirun", required=True)
+    p.add_argument("--binary", required=True)
+    p.add_argument("--serial", required=True)
+    p.add_argument("--config", required=True)
+    p.add_argument("--workdir", required=True)
+    p.add_argument("--np", type=int, default=2)
+    p.add_argument("--restart-ranks", type=int, nargs="+", default=[3, 1])
+    args = p.parse_args()
+    work = pathlib.Path(args.workdir)
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    text = pathlib.Path(args.config).read_text()
+    body = json.loads("\n".join(l for l in text.splitlines() if not l.lstrip().startswith("//")))
+    body.setdefault("output", {}).update(checkpoint_every=1)
+    scene = work / "scene_checkpoints.json"
+    scene.write_text(json.dumps(body, indent=1))
+    mpirun = [args.mpirun, "--oversubscribe"]
+
+    reference_dir = work / "reference"
+    run([args.serial, "--config", str(scene), "--output", str(reference_dir), "--threads", "1",
+         "--quiet"])
+    reference = history(reference_dir)
+    failures = []
+    written = work / f"np{args.np}"
+    run(mpirun + ["-np", str(args.np), args.binary, "--config", str(scene), "--output",
+                  str(written), "--threads", "1", "--keep-checkpoints", "--quiet"])
+    failures += differences(f"-np {args.np} uninterrupted", history(written), reference)
+
+    header, rows = reference
+    column = {name: k for k, name in enumerate(header)}
+    increments = max(int(row[column["increment"]]) for row in rows)
+    damaged = [n for n in range(1, increments)
+               if any(int(row[column["increment"]]) == n and int(row[column["broken_bonds"]]) > 0
+                      for row in rows)]
+    if not damaged:
+        sys.exit("no increment before the last ends with broken bonds: the restart would carry "
+                 "no damage")
+    checkpoint = written / f"checkpoint_{damaged[-1]:06d}.h5"
+    if not checkpoint.exists():
+        sys.exit(f"{checkpoint} was not kept")
+    broken = max(int(row[column["broken_bonds"]]) for row in rows
+                 if int(row[column["increment"]]) == damaged[-1])
+    print(f"restarting from {checkpoint.name}: {broken} broken bonds, "
+          f"{increments - damaged[-1]} increment(s) to go")
+
+    for n in args.restart_ranks:
+        out = work / f"restart_np{n}"
+        run(mpirun + ["-np", str(n), args.binary, "--config", str(scene), "--output", str(out),
+                      "--threads", "1", "--restart", str(checkpoint), "--quiet"])
+        found = differences(f"restart on {n} process(es)", history(out), reference)
+        failures += found
+        print(f"restart on {n} process(es): {'the reference history' if not found else 'DIFFERS'}")
+    out = work / "restart_serial"
+    run([args.serial, "--config", str(scene), "--output", str(out), "--threads", "1",
+         "--restart", str(checkpoint), "--quiet"])
+    found = differences("restart in the single-process build", history(out), reference)
+    failures += found
+    print(f"restart in the single-process build: "
+          f"{'the reference history' if not found else 'DIFFERS'}")
+
+    # Refused by every process: the serial build's checkpoint, a truncated distributed one.
+    truncated = work / "truncated.h5"
+    data = checkpoint.read_bytes()
+    truncated.write_bytes(data[:len(data) // 2])
+    for label, bad in (("the single-process checkpoint", reference_dir / "checkpoint.h5"),
+                       ("a truncated checkpoint", truncated)):
+        codes = work / f"codes_{bad.stem}"
+        inner = (f'"{args.binary}" --config "{scene}" --output "{work / "refused"}" --threads 1 '
+                 f'--quiet --restart "{bad}"; echo "$? $OMPI_COMM_WORLD_RANK" >> "{codes}"')
+        r = run(mpirun + ["-np", "2", "sh", "-c", inner], expect=None)
+        lines = codes.read_text().split() if codes.exists() else []
+        exits = sorted(zip(lines[1::2], lines[0::2]))
+        messages = [l for l in r.stderr.splitlines() if l.startswith("lpm-dr: error:")]
+        if [e for _, e in exits] != ["2", "2"] or len(messages) != 1 or "--restart" not in messages[0]:
+            failures.append(f"{label}: exits {exits}, messages {messages}\n{r.stderr}")
+        else:
+            print(f"{label}: both processes exit 2: {messages[0]}")
+
+    if failures:
+        print("\n".join(failures[:40]))
+        sys.exit(f"{len(failures)} failure(s)")
+    print("a checkpoint of the distributed run restarts bitwise on "
+          + ", ".join(f"{n}" for n in args.restart_ranks) + " process(es) and in the serial build")
+
+
+if __name__ == "__main__":
+    main()
