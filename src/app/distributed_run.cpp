@@ -158,6 +158,19 @@ output::LatticePart distributed_lattice_part(const Model& model,
   return part;
 }
 
+// The checkpoint identity of the whole lattice (collective); errors name the config file.
+output::ModelIdentity distributed_identity(const Model& model, const RunRequest& request,
+                                           const output::LatticePart& lattice,
+                                           const distributed::Communicator& comm) {
+  return comm.agree([&] {
+    try {
+      return checkpoint_identity(model, request.config, &lattice);
+    } catch (const InputError& e) {
+      throw InputError(request.config.string() + ": " + e.what());
+    }
+  });
+}
+
 // This process's part of a distributed checkpoint written on any number of processes (one of
 // the single-process build is refused by check_compatible: its fingerprint is of whole arrays),
 // checked and put into the model's bond states; the state returned holds the whole store's
@@ -208,13 +221,23 @@ output::Checkpoint restart_part(const std::filesystem::path& path, Model& model,
 
 void validate_distributed(const RunRequest& request, distributed::Communicator& comm,
                           std::ostream& out) {
-  const auto part = build_distributed_part(request, comm);
+  auto part = build_distributed_part(request, comm);
   if (comm.rank() == 0) {
     out << "process 0's part of the lattice (owned particles and ghosts):\n"
         << describe_model(part.model);
     out << describe_decomposition(comm, part.layout);
-    out << "ok: the scene is valid\n";
   }
+  if (request.restart) {  // check the checkpoint against the scene, as a run would
+    const auto lattice = distributed_lattice_part(part.model, comm);
+    const auto identity = distributed_identity(part.model, request, lattice, comm);
+    const auto checkpoint = restart_part(*request.restart, part.model, identity, lattice, comm);
+    if (comm.rank() == 0)
+      out << "ok: checkpoint " << request.restart->string() << " belongs to this scene ("
+          << checkpoint.state.increment - 1 << " of " << part.model.scene.increments
+          << " increments done, load factor " << checkpoint.state.lambda << ", "
+          << checkpoint.state.history.size() << " history rows)\n";
+  }
+  if (comm.rank() == 0) out << "ok: the scene is valid\n";
 }
 
 RunSummary run_distributed(const RunRequest& request, distributed::Communicator& comm,
@@ -253,13 +276,7 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
   auto vtk = comm.agree(
       [&] { return std::make_unique<VtkOutput>(model, directory, options.quiet, &comm); });
   const auto lattice = distributed_lattice_part(model, comm);
-  const auto identity = comm.agree([&] {
-    try {
-      return checkpoint_identity(model, request.config, &lattice);
-    } catch (const InputError& e) {
-      throw InputError(request.config.string() + ": " + e.what());
-    }
-  });
+  const auto identity = distributed_identity(model, request, lattice, comm);
   CheckpointOutput checkpoints(model, identity, directory, request.keep_checkpoints, options.quiet,
                                *vtk, lattice);
   if (request.restart) {

@@ -1,5 +1,6 @@
 #include "lpm/output/checkpoint.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -294,46 +295,56 @@ std::uint64_t partitioned_model_fingerprint(const ModelParts& m, const LatticePa
   auto global = [&](std::size_t i) {
     return part.global_index ? part.global_index[i] : static_cast<std::int64_t>(i);
   };
-  // The owned rows, particle by particle, as records that name no local index.
+  // The owned rows, particle by particle, as records that name no local index, generated a few
+  // thousand particles at a time (the hash does not depend on the cut).
   const auto& b = m.bonds;
   const auto& g = b.ghosts;
-  std::vector<std::uint8_t> rows;
-  for (std::size_t i = 0; i < owned; ++i) {
-    for (int a = 0; a < 3; ++a) append(rows, m.particles.site[3 * i + a]);
-    for (int a = 0; a < 3; ++a) append(rows, m.particles.position[3 * i + a]);
-    append(rows, m.particles.ply[i]);
-    for (int a = 0; a < 3; ++a) {
-      append(rows, m.boundary.dof_kind[3 * i + a]);
-      append(rows, m.boundary.prescribed_displacement[3 * i + a]);
-      append(rows, m.boundary.applied_force[3 * i + a]);
-    }
-    append(rows, b.row_begin[i + 1] - b.row_begin[i]);
-    for (std::uint32_t e = b.row_begin[i]; e < b.row_begin[i + 1]; ++e) {
-      append(rows, global(static_cast<std::size_t>(b.neighbour[e])));
-      append(rows, b.direction[e]);
-      if (!b.weight.empty()) append(rows, b.weight[e]);
-      if (!g.empty()) {  // the mirror rule's slot of this end: its weights and couplings
-        const std::uint32_t slot = g.slot[e];
-        append(rows, slot != 0);
-        if (slot == 0) continue;
-        append(rows, g.local_weight[slot]);
-        append(rows, g.sum_weight[slot]);
-        for (std::uint32_t c = g.cross_begin[slot]; c < g.cross_begin[slot + 1]; ++c) {
-          append(rows, b.direction[g.cross_end[c]]);  // a bond end of the same particle
-          append(rows, g.cross_weight[c]);
+  const SliceProducer rows = [&](const auto& feed) {
+    constexpr std::size_t kChunk = 4096;
+    std::vector<std::uint8_t> record;
+    for (std::size_t first = 0; first < owned; first += kChunk) {
+      record.clear();
+      for (std::size_t i = first; i < std::min(owned, first + kChunk); ++i) {
+        for (int a = 0; a < 3; ++a) append(record, m.particles.site[3 * i + a]);
+        for (int a = 0; a < 3; ++a) append(record, m.particles.position[3 * i + a]);
+        append(record, m.particles.ply[i]);
+        for (int a = 0; a < 3; ++a) {
+          append(record, m.boundary.dof_kind[3 * i + a]);
+          append(record, m.boundary.prescribed_displacement[3 * i + a]);
+          append(record, m.boundary.applied_force[3 * i + a]);
+        }
+        append(record, b.row_begin[i + 1] - b.row_begin[i]);
+        for (std::uint32_t e = b.row_begin[i]; e < b.row_begin[i + 1]; ++e) {
+          append(record, global(static_cast<std::size_t>(b.neighbour[e])));
+          append(record, b.direction[e]);
+          if (!b.weight.empty()) append(record, b.weight[e]);
+          if (g.empty()) continue;
+          // The mirror rule's slot of this end: its weights and couplings.
+          const std::uint32_t slot = g.slot[e];
+          append(record, slot != 0);
+          if (slot == 0) continue;
+          append(record, g.local_weight[slot]);
+          append(record, g.sum_weight[slot]);
+          for (std::uint32_t c = g.cross_begin[slot]; c < g.cross_begin[slot + 1]; ++c) {
+            append(record, b.direction[g.cross_end[c]]);  // a bond end of the same particle
+            append(record, g.cross_weight[c]);
+          }
         }
       }
+      feed(std::span<const std::uint8_t>(record));
     }
-  }
+  };
   // The groups' members, by global index (a process's members are owned ones, in order).
   std::vector<std::vector<std::int64_t>> members;
   for (const auto& group : m.boundary.groups) {
     auto& list = members.emplace_back();
     for (const auto i : group.members) list.push_back(global(static_cast<std::size_t>(i)));
   }
-  std::vector<std::span<const std::uint8_t>> parts{rows};
-  for (const auto& list : members) parts.push_back(bytes_of(std::span<const std::int64_t>(list)));
-  auto digests = xxh64_in_rank_order(part.collective, parts);
+  std::vector<SliceProducer> produce{rows};
+  for (const auto& list : members)
+    produce.emplace_back(
+        [&list](const auto& feed) { feed(bytes_of(std::span<const std::int64_t>(list))); });
+  const auto digests = xxh64_in_rank_order(part.collective, produce);
   // What every process holds alike.
   Fingerprint f;
   const int grid[3] = {m.grid.nx, m.grid.ny, m.grid.nz};

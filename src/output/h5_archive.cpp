@@ -465,36 +465,45 @@ std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed) noex
   return XXH64(data, size, seed);
 }
 
-std::vector<std::uint64_t> xxh64_in_rank_order(
-    const core::Collective* collective, const std::vector<std::span<const std::uint8_t>>& parts) {
+std::vector<std::uint64_t> xxh64_in_rank_order(const core::Collective* collective,
+                                               const std::vector<SliceProducer>& produce) {
   static_assert(std::endian::native == std::endian::little,
                 "the slices are hashed as stored: little-endian");
-  std::vector<std::uint64_t> digests;
-  if (!collective) {
-    for (const auto& part : parts) digests.push_back(xxh64(part.data(), part.size()));
-    return digests;
-  }
   // The states of the K streams side by side; a copy of the same binary's POD struct on every
   // process, so its bytes mean the same there.
   constexpr std::size_t kState = sizeof(XXH64_state_t);
-  std::vector<std::uint8_t> states(parts.size() * kState);
+  std::vector<std::uint8_t> states(produce.size() * kState);
   XXH64_state_t state;
-  for (std::size_t k = 0; k < parts.size(); ++k) {
+  for (std::size_t k = 0; k < produce.size(); ++k) {
     XXH64_reset(&state, 0);
     std::memcpy(states.data() + k * kState, &state, kState);
   }
-  states = collective->fold_in_rank_order(std::move(states), [&](std::vector<std::uint8_t>& s) {
-    for (std::size_t k = 0; k < parts.size(); ++k) {
+  const auto step = [&](std::vector<std::uint8_t>& s) {
+    for (std::size_t k = 0; k < produce.size(); ++k) {
       std::memcpy(&state, s.data() + k * kState, kState);
-      XXH64_update(&state, parts[k].data(), parts[k].size());
+      produce[k]([&](std::span<const std::uint8_t> piece) {
+        XXH64_update(&state, piece.data(), piece.size());
+      });
       std::memcpy(s.data() + k * kState, &state, kState);
     }
-  });
-  for (std::size_t k = 0; k < parts.size(); ++k) {
+  };
+  if (collective)
+    states = collective->fold_in_rank_order(std::move(states), step);
+  else
+    step(states);
+  std::vector<std::uint64_t> digests;
+  for (std::size_t k = 0; k < produce.size(); ++k) {
     std::memcpy(&state, states.data() + k * kState, kState);
     digests.push_back(XXH64_digest(&state));
   }
   return digests;
+}
+
+std::vector<std::uint64_t> xxh64_in_rank_order(
+    const core::Collective* collective, const std::vector<std::span<const std::uint8_t>>& parts) {
+  std::vector<SliceProducer> produce;
+  for (const auto& part : parts) produce.emplace_back([part](const auto& feed) { feed(part); });
+  return xxh64_in_rank_order(collective, produce);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -745,8 +754,10 @@ void put_array(hid_t file, const std::filesystem::path& target, const std::strin
 }  // namespace
 
 #if defined(LPM_PARALLEL_HDF5)
-#define LPM_H5_TRANSFER \
-  Transfer { comm_ != MPI_COMM_NULL, rank_, false, 0, 0, comm_ }
+#define LPM_H5_TRANSFER                               \
+  Transfer {                                          \
+    comm_ != MPI_COMM_NULL, rank_, false, 0, 0, comm_ \
+  }
 #else
 #define LPM_H5_TRANSFER \
   Transfer {}

@@ -622,3 +622,92 @@ TEST_CASE("throughput of a 100 MB archive" * doctest::test_suite("long")) {
                      << " s [" << (sink & 1) << "]");
   CHECK(read_values == kBlocks * kPerBlock);
 }
+
+namespace {
+
+// The processes of a distributed run simulated one after another: each call of
+// fold_in_rank_order is one process's, in rank order, and the state it passes on is kept for the
+// next. Nothing else of a collective is used by xxh64_in_rank_order.
+class ProcessesInTurn final : public lpm::core::Collective {
+ public:
+  explicit ProcessesInTurn(int size) : size_(size) {}
+  void become(int rank) { rank_ = rank; }
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  void exchange_ghosts(double*, int) const override { unused(); }
+  void sum_blocks(const double*, std::size_t, int, double*) const override { unused(); }
+  std::vector<double> gather_in_order(const std::vector<double>&) const override {
+    unused();
+    return {};
+  }
+  std::int64_t sum(std::int64_t) const override {
+    unused();
+    return 0;
+  }
+  double max(double) const override {
+    unused();
+    return 0;
+  }
+  void merge_ghost_flags(std::uint32_t*) const override { unused(); }
+  std::vector<std::uint8_t> fold_in_rank_order(
+      std::vector<std::uint8_t> state,
+      const std::function<void(std::vector<std::uint8_t>&)>& step) const override {
+    if (rank_ > 0) state = passed_;
+    step(state);
+    passed_ = state;
+    return state;  // the last process's is what every process returns
+  }
+
+ private:
+  [[noreturn]] static void unused() { throw std::logic_error("not used by the hash"); }
+  int size_, rank_ = 0;
+  mutable std::vector<std::uint8_t> passed_;
+};
+
+// The digests of `payloads` cut at `cuts` (per payload, P - 1 cut points) over P processes.
+std::vector<std::uint64_t> hashed_in_parts(const std::vector<std::vector<std::uint8_t>>& payloads,
+                                           const std::vector<std::vector<std::size_t>>& cuts) {
+  const int processes = static_cast<int>(cuts.front().size()) + 1;
+  ProcessesInTurn chain(processes);
+  std::vector<std::uint64_t> digests;
+  for (int r = 0; r < processes; ++r) {
+    chain.become(r);
+    std::vector<std::span<const std::uint8_t>> parts;
+    for (std::size_t k = 0; k < payloads.size(); ++k) {
+      const std::size_t begin = r == 0 ? 0 : cuts[k][static_cast<std::size_t>(r) - 1];
+      const std::size_t end =
+          r + 1 == processes ? payloads[k].size() : cuts[k][static_cast<std::size_t>(r)];
+      parts.emplace_back(payloads[k].data() + begin, end - begin);
+    }
+    digests = lpm::output::xxh64_in_rank_order(&chain, parts);
+  }
+  return digests;
+}
+
+}  // namespace
+
+TEST_CASE("xxh64_in_rank_order is the whole payload's XXH64 for any split over the processes") {
+  std::vector<std::uint8_t> a(10007), b(777);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    a[i] = static_cast<std::uint8_t>(i * 2654435761u >> 13);
+  for (std::size_t i = 0; i < b.size(); ++i) b[i] = static_cast<std::uint8_t>(i * 40503u >> 5);
+  const std::uint64_t whole_a = lpm::output::xxh64(a.data(), a.size());
+  const std::uint64_t whole_b = lpm::output::xxh64(b.data(), b.size());
+  // No collective: the parts are the payloads.
+  CHECK(lpm::output::xxh64_in_rank_order(nullptr, {a, b}) ==
+        std::vector<std::uint64_t>{whole_a, whole_b});
+  // 1, 2, 3 and 4 processes; cuts inside XXH64's 32-byte stripes, on them, and empty slices.
+  for (const auto& cuts : std::vector<std::vector<std::vector<std::size_t>>>{
+           {{}, {}},
+           {{5000}, {0}},
+           {{33, 4096}, {777, 777}},
+           {{1, 1, 9999}, {100, 101, 500}},
+       }) {
+    CAPTURE(cuts.front().size() + 1);
+    CHECK(hashed_in_parts({a, b}, cuts) == std::vector<std::uint64_t>{whole_a, whole_b});
+  }
+  // The order of the slices matters: the payload with two slices swapped hashes otherwise.
+  std::vector<std::uint8_t> swapped(a.begin() + 5000, a.end());
+  swapped.insert(swapped.end(), a.begin(), a.begin() + 5000);
+  CHECK(lpm::output::xxh64(swapped.data(), swapped.size()) != whole_a);
+}

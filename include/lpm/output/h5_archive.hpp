@@ -54,6 +54,14 @@ std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed = 0) 
 std::vector<std::uint64_t> xxh64_in_rank_order(
     const core::Collective* collective, const std::vector<std::span<const std::uint8_t>>& parts);
 
+/// The same with each slice generated in pieces: `produce[k](feed)` calls `feed` with this
+/// process's slice of payload k in consecutive pieces (how it cuts them does not matter), so that
+/// a long slice need not be held in memory at once.
+using SliceProducer =
+    std::function<void(const std::function<void(std::span<const std::uint8_t>)>& feed)>;
+std::vector<std::uint64_t> xxh64_in_rank_order(const core::Collective* collective,
+                                               const std::vector<SliceProducer>& produce);
+
 /// Writes an archive to a temporary sibling of `target`; commit() flushes, closes, fsyncs and
 /// renames it over `target` atomically. Destroying an uncommitted writer removes the temporary
 /// and leaves `target` untouched.
