@@ -11,8 +11,10 @@ file that restarts on another number of processes, and on the single-process bui
    must be the reference's, row for row, every column but wall_seconds compared as text (%.17g
    round-trips a double: the same text is the same bits).
 3. Refusals, every process exiting 2 with one message naming --restart: the single-process
-   build's checkpoint (its fingerprint is of whole arrays), and the distributed checkpoint cut
-   to half its length.
+   build's checkpoint (its fingerprint is of whole arrays), the distributed checkpoint cut to
+   half its length, and the distributed checkpoint with one bond state flipped (found by the
+   checksum of the whole bonds/state, which no process holds alone: the message must say
+   "checksum mismatch" and name the dataset).
 """
 import argparse
 import csv
@@ -127,8 +129,23 @@ def main():
     truncated = work / "truncated.h5"
     data = checkpoint.read_bytes()
     truncated.write_bytes(data[:len(data) // 2])
-    for label, bad in (("the single-process checkpoint", reference_dir / "checkpoint.h5"),
-                       ("a truncated checkpoint", truncated)):
+    # bonds/state is the file's one long run of bytes that are all 0 or 1 (a byte per bond end,
+    # stored contiguously); flip the one in its middle.
+    best, start = (0, 0), None
+    for k, byte in enumerate(data + b"\x02"):
+        if byte in (0, 1):
+            start = k if start is None else start
+        elif start is not None:
+            best = max(best, (k - start, start))
+            start = None
+    flipped = work / "flipped.h5"
+    middle = best[1] + best[0] // 2
+    flipped.write_bytes(data[:middle] + bytes([data[middle] ^ 1]) + data[middle + 1:])
+    print(f"flipping byte {middle} of a run of {best[0]} bytes 0/1 (the bond states)")
+    for label, bad, expect in (
+            ("the single-process checkpoint", reference_dir / "checkpoint.h5", "--restart"),
+            ("a truncated checkpoint", truncated, "--restart"),
+            ("a flipped bond state", flipped, "'bonds/state' is corrupted (checksum mismatch)")):
         codes = work / f"codes_{bad.stem}"
         inner = (f'"{args.binary}" --config "{scene}" --output "{work / "refused"}" --threads 1 '
                  f'--quiet --restart "{bad}"; echo "$? $OMPI_COMM_WORLD_RANK" >> "{codes}"')
@@ -136,7 +153,8 @@ def main():
         lines = codes.read_text().split() if codes.exists() else []
         exits = sorted(zip(lines[1::2], lines[0::2]))
         messages = [l for l in r.stderr.splitlines() if l.startswith("lpm-dr: error:")]
-        if [e for _, e in exits] != ["2", "2"] or len(messages) != 1 or "--restart" not in messages[0]:
+        if ([e for _, e in exits] != ["2", "2"] or len(messages) != 1
+                or "--restart" not in messages[0] or expect not in messages[0]):
             failures.append(f"{label}: exits {exits}, messages {messages}\n{r.stderr}")
         else:
             print(f"{label}: both processes exit 2: {messages[0]}")
