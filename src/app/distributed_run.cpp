@@ -22,7 +22,7 @@ namespace {
 
 // What is distributed (docs/distributed.md, "Not distributed yet"): an ADR run, elastic or with
 // the failure protocol.
-void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest& request) {
+void refuse_what_is_not_distributed(const config::Scene& scene) {
   auto refuse = [](const std::string& field, const std::string& why) {
     throw InputError(field + ": " + why +
                      " is not distributed yet (docs/distributed.md); run the scene on one process "
@@ -38,7 +38,6 @@ void refuse_what_is_not_distributed(const config::Scene& scene, const RunRequest
            "broken bonds as VTK lines (set it to false; a line across the cut would join two "
            "pieces)");
   if (!scene.output.profiles.empty()) refuse("output.profiles", "profile output");
-  (void)request;
 }
 
 }  // namespace
@@ -50,7 +49,7 @@ DistributedPart build_distributed_part(const RunRequest& request, distributed::C
   const std::string config = request.config.string();
   const auto scene = comm.agree([&] {
     auto s = config::load_scene(config);
-    refuse_what_is_not_distributed(s, request);
+    refuse_what_is_not_distributed(s);
     return s;
   });
   auto named = [&](auto&& work) {  // errors name the file, as in app/run.cpp
