@@ -3,13 +3,15 @@
 file that restarts on another number of processes, and on the single-process build, bitwise.
 
 1. The scene runs uninterrupted in the single-process build (the reference history) and on
-   --np processes with output.checkpoint_every = 1 and --keep-checkpoints; its history must be
-   the reference's.
+   --np processes with output.checkpoint_every = 1, output.vtk_every = 1 (every field) and
+   --keep-checkpoints; its history must be the reference's, and its .pvtu pieces the reference's
+   snapshots (compare_vtk.compare_series; here with damage).
 2. From the kept checkpoint of the last increment before the end whose history row holds broken
    bonds (so the restart carries damage; the scene must have one), the run is resumed with
    --restart on each of --restart-ranks processes and with lpm-dr-serial: every history.csv
    must be the reference's, row for row, every column but wall_seconds compared as text (%.17g
-   round-trips a double: the same text is the same bits).
+   round-trips a double: the same text is the same bits), and the snapshots a distributed
+   restart writes the reference's, in pieces of its own process count.
 3. Refusals, every process exiting 2 with one message naming --restart: the single-process
    build's checkpoint (its fingerprint is of whole arrays), the distributed checkpoint cut to
    half its length, and the distributed checkpoint with one bond state flipped (found by the
@@ -24,6 +26,9 @@ import pathlib
 import shutil
 import subprocess
 import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import compare_vtk  # noqa: E402  (the snapshots' comparison, shared with the VTK test)
 
 
 def mpi_env():
@@ -78,7 +83,8 @@ def main():
     work.mkdir(parents=True)
     text = pathlib.Path(args.config).read_text()
     body = json.loads("\n".join(l for l in text.splitlines() if not l.lstrip().startswith("//")))
-    body.setdefault("output", {}).update(checkpoint_every=1)
+    body.setdefault("output", {}).update(checkpoint_every=1, vtk_every=1,
+                                         fields=compare_vtk.FIELDS)
     scene = work / "scene_checkpoints.json"
     scene.write_text(json.dumps(body, indent=1))
     mpirun = [args.mpirun, "--oversubscribe"]
@@ -92,6 +98,7 @@ def main():
     run(mpirun + ["-np", str(args.np), args.binary, "--config", str(scene), "--output",
                   str(written), "--threads", "1", "--keep-checkpoints", "--quiet"])
     failures += differences(f"-np {args.np} uninterrupted", history(written), reference)
+    failures += compare_vtk.compare_series(reference_dir, written, args.np)
 
     header, rows = reference
     column = {name: k for k, name in enumerate(header)}
@@ -115,6 +122,8 @@ def main():
         run(mpirun + ["-np", str(n), args.binary, "--config", str(scene), "--output", str(out),
                       "--threads", "1", "--restart", str(checkpoint), "--quiet"])
         found = differences(f"restart on {n} process(es)", history(out), reference)
+        # The snapshots it wrote after the restart, as pieces of its own processes.
+        found += compare_vtk.compare_series(reference_dir, out, n, only_present=True)
         failures += found
         print(f"restart on {n} process(es): {'the reference history' if not found else 'DIFFERS'}")
     out = work / "restart_serial"

@@ -78,32 +78,23 @@ def scene_with_vtk(config, work):
     return path
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--mpirun", required=True)
-    p.add_argument("--binary", required=True)
-    p.add_argument("--serial", required=True)
-    p.add_argument("--config", required=True)
-    p.add_argument("--workdir", required=True)
-    p.add_argument("--np", type=int, default=2)
-    args = p.parse_args()
-    work = pathlib.Path(args.workdir)
-    shutil.rmtree(work, ignore_errors=True)
-    work.mkdir(parents=True)
-    scene = scene_with_vtk(args.config, work)
-    serial_dir, dist_dir = work / "serial", work / f"np{args.np}"
-    run([args.serial, "--config", str(scene), "--output", str(serial_dir), "--threads", "1",
-         "--quiet"])
-    run([args.mpirun, "--oversubscribe", "-np", str(args.np), args.binary, "--config", str(scene),
-         "--output", str(dist_dir), "--threads", "1", "--quiet"])
-
+def compare_series(serial_dir, dist_dir, processes, only_present=False):
+    """Differences between the serial run's snapshots and the distributed run's pieces (a list of
+    messages; empty when they agree). only_present: the distributed series may list a subset of
+    the serial times (a restart into another directory lists the snapshots it wrote)."""
     failures = []
     serial_series, dist_series = series(serial_dir), series(dist_dir)
-    if len(serial_series) < 2:
-        sys.exit(f"the serial run wrote {len(serial_series)} snapshots; the test needs two or more")
-    if [t for t, _ in dist_series] != [t for t, _ in serial_series]:
-        failures.append(f"series times {dist_series} != serial {serial_series}")
-    for (time, serial_file), (_, dist_file) in zip(serial_series, dist_series):
+    serial_times = dict(serial_series)
+    if only_present:
+        pairs = [(t, serial_times.get(t), f) for t, f in dist_series]
+        if not pairs or any(s is None for _, s, _ in pairs):
+            failures.append(f"series {dist_series} is not a non-empty subset of {serial_series}")
+            return failures
+    else:
+        if [t for t, _ in dist_series] != [t for t, _ in serial_series]:
+            failures.append(f"series times {dist_series} != serial {serial_series}")
+        pairs = [(t, s, f) for (t, s), (_, f) in zip(serial_series, dist_series)]
+    for time, serial_file, dist_file in pairs:
         if not dist_file.endswith(".pvtu"):
             failures.append(f"t={time}: the distributed series lists {dist_file}, not a .pvtu")
             continue
@@ -116,8 +107,8 @@ def main():
         if declared != expected:
             failures.append(f"{dist_file}: declares {declared}, the serial file has {expected}")
         sources = [piece.get("Source") for piece in grid.findall("Piece")]
-        if len(sources) != args.np:
-            failures.append(f"{dist_file}: {len(sources)} pieces, expected {args.np}")
+        if len(sources) != processes:
+            failures.append(f"{dist_file}: {len(sources)} pieces, expected {processes}")
         pieces = [read_vtu(dist_dir / "vtk" / s) for s in sources]
         counts = [piece["points_count"] for piece in pieces]
         if min(counts, default=0) == 0:
@@ -139,7 +130,35 @@ def main():
                 failures.append(f"{dist_file}: array {name} differs from the serial one "
                                 f"({len(joined)} and {len(values)} bytes; first differing "
                                 f"particle: {first})")
-        print(f"t={time}: {dist_file}, pieces of {counts} particles, {len(expected)} arrays")
+        damaged = sum(1 for (v,) in struct.iter_unpack("<d", reference["arrays"]["damage"][2])
+                      if v > 0) if "damage" in reference["arrays"] else 0
+        print(f"t={time}: {dist_file}, pieces of {counts} particles, {len(expected)} arrays, "
+              f"{damaged} damaged particles")
+    return failures
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--mpirun", required=True)
+    p.add_argument("--binary", required=True)
+    p.add_argument("--serial", required=True)
+    p.add_argument("--config", required=True)
+    p.add_argument("--workdir", required=True)
+    p.add_argument("--np", type=int, default=2)
+    args = p.parse_args()
+    work = pathlib.Path(args.workdir)
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    scene = scene_with_vtk(args.config, work)
+    serial_dir, dist_dir = work / "serial", work / f"np{args.np}"
+    run([args.serial, "--config", str(scene), "--output", str(serial_dir), "--threads", "1",
+         "--quiet"])
+    run([args.mpirun, "--oversubscribe", "-np", str(args.np), args.binary, "--config", str(scene),
+         "--output", str(dist_dir), "--threads", "1", "--quiet"])
+    if len(series(serial_dir)) < 2:
+        sys.exit(f"the serial run wrote {len(series(serial_dir))} snapshots; the test needs two "
+                 "or more")
+    failures = compare_series(serial_dir, dist_dir, args.np)
     if failures:
         print("\n".join(failures[:40]))
         sys.exit(f"{len(failures)} difference(s)")
