@@ -12,7 +12,10 @@ file that restarts on another number of processes, and on the single-process bui
    must be the reference's, row for row, every column but wall_seconds compared as text (%.17g
    round-trips a double: the same text is the same bits), and the snapshots a distributed
    restart writes the reference's, in pieces of its own process count.
-3. Refusals, every process exiting 2 with one message naming --restart: the single-process
+3. An interrupted run: the same run on --np processes stopped by SIGTERM once it has
+   checkpointed a few increments, resumed from the checkpoint.h5 it left on the first of
+   --restart-ranks processes in the same directory: its history.csv must be the reference's.
+4. Refusals, every process exiting 2 with one message naming --restart: the single-process
    build's checkpoint (its fingerprint is of whole arrays), the distributed checkpoint cut to
    half its length, and the distributed checkpoint with one bond state flipped (found by the
    checksum of the whole bonds/state, which no process holds alone: the message must say
@@ -26,6 +29,7 @@ import pathlib
 import shutil
 import subprocess
 import sys
+import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import compare_vtk  # noqa: E402  (the snapshots' comparison, shared with the VTK test)
@@ -133,6 +137,35 @@ def main():
     failures += found
     print(f"restart in the single-process build: "
           f"{'the reference history' if not found else 'DIFFERS'}")
+
+    # A real interruption: the 2-process run stopped (SIGTERM to mpirun, which ends its
+    # processes: a distributed run installs no handler) once it has checkpointed a few
+    # increments, and resumed in the same directory on the restart process counts' first from
+    # whatever checkpoint.h5 it left (written atomically: the last complete one).
+    interrupted = work / "interrupted"
+    env = mpi_env()
+    job = subprocess.Popen(mpirun + ["-np", str(args.np), args.binary, "--config", str(scene),
+                                     "--output", str(interrupted), "--threads", "1", "--quiet"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    csv_path = interrupted / "history.csv"
+    while job.poll() is None:
+        rows_done = len(csv_path.read_text().splitlines()) - 1 if csv_path.exists() else 0
+        if rows_done >= 4 and (interrupted / "checkpoint.h5").exists():
+            job.terminate()
+            break
+        time.sleep(0.05)
+    job.wait()
+    n = args.restart_ranks[0]
+    r = run(mpirun + ["-np", str(n), args.binary, "--config", str(scene), "--output",
+                      str(interrupted), "--threads", "1", "--restart",
+                      str(interrupted / "checkpoint.h5")])
+    resumed = [l for l in r.stderr.splitlines() if l.startswith("resuming from")]
+    print(f"interrupted on {args.np} processes, {resumed[0] if resumed else 'no resume line'}")
+    if not resumed or f" of {increments} increments done" not in resumed[0] or \
+            resumed[0].split(": ")[1].startswith(f"{increments} of"):
+        failures.append(f"the interrupted run did not stop before its end: {resumed}")
+    failures += differences(f"interrupted on {args.np}, resumed on {n}", history(interrupted),
+                            reference)
 
     # Refused by every process: the serial build's checkpoint, a truncated distributed one.
     truncated = work / "truncated.h5"
