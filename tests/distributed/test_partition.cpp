@@ -234,16 +234,26 @@ TEST_CASE("the exchange plan fills every ghost once, from its owner") {
 }
 
 TEST_CASE("each process's part has the single-process critical stretches, scatter included") {
-  // The scene with a failure criterion, a 5 % scatter and a no-fail zone: every bond end stored by
+  // The scene with a failure criterion, a 5 % scatter and no-fail zones: every bond end stored by
   // a process (owned rows and ghost rows alike) must get the whole lattice's value, bit for bit,
-  // which needs the scatter keyed by the whole order's indices, not the store's.
+  // which needs the scatter keyed by the whole order's indices, not the store's, and a zone's
+  // ghosts in the zone: besides a box within the last slab, one lattice plane at each cut (global
+  // particles 2048 and 4096, the first of a process for 2 and 3 processes), so that an owned
+  // particle of the plane before bonds to zone particles another process owns.
+  const auto plain = make_setup();
+  auto plane_box = [&](std::size_t first_of_process) {
+    const double x = plain.whole.particles.position[3 * first_of_process];
+    return R"({"box": [[)" + std::to_string(x - 0.25) + R"(, 0, 0], [)" + std::to_string(x + 0.25) +
+           R"(, 16, 8]]})";
+  };
   std::string json = scene_json();
   const std::string material_end = R"("nu23": 0.30 })";
   json.replace(json.find(material_end), material_end.size(),
                R"("nu23": 0.30, "failure": {"criterion": "strength", "Xt": 2326, "Yt": 62.3,
                   "S12": 92.3} })");
   json.insert(json.rfind('}'), R"(, "failure": {"scatter": 0.05, "seed": 3,
-                                    "no_fail": [{"box": [[40, 0, 0], [48, 16, 8]]}]})");
+                                    "no_fail": [{"box": [[40, 0, 0], [48, 16, 8]]}, )" +
+                                   plane_box(2048) + ", " + plane_box(4096) + "]}");
   Setup s;
   s.scene = config::parse_scene(json, "test.json");
   std::vector<double> thickness;
@@ -296,7 +306,7 @@ TEST_CASE("each process's part has the single-process critical stretches, scatte
         }
       }
       CHECK(compared == lb.num_bond_ends());
-      CHECK(scattered > compared / 4);  // the scatter is on (the last part holds the no-fail zone)
+      CHECK(scattered > compared / 4);  // the scatter is on (the zones hold a few planes)
       CHECK(differ == 0);
     }
   }
