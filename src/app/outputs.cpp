@@ -5,10 +5,13 @@
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "lpm/core/error.hpp"
+#include "lpm/failure/failure.hpp"
 #include "lpm/output/atomic_file.hpp"
 #include "lpm/output/history.hpp"
 #include "lpm/output/profiles.hpp"
@@ -122,15 +125,20 @@ void SummaryFile::write(const Simulation& sim, const RunSummary& s) {
 
 // ---- VTK snapshots -------------------------------------------------------------------------
 
-VtkOutput::VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet)
-    : model_(model), series_(directory / "vtk" / "series.pvd"), quiet_(quiet) {
+VtkOutput::VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet,
+                     const core::Collective* collective)
+    : model_(model),
+      collective_(collective),
+      series_(directory / "vtk" / "series.pvd", !collective || collective->rank() == 0),
+      quiet_(quiet) {
   if (model.scene.output.vtk_every > 0) {
     std::error_code ec;
     std::filesystem::create_directories(directory / "vtk", ec);
     if (ec)
       throw InputError("cannot create the VTK directory '" + (directory / "vtk").string() +
                        "': " + ec.message());
-    remove_stale_temporaries(directory / "vtk");
+    // One process clears them, before any process writes (the caller agrees on this step).
+    if (!collective || collective->rank() == 0) remove_stale_temporaries(directory / "vtk");
   }
 }
 
@@ -166,37 +174,98 @@ void VtkOutput::finished(const Simulation& sim, const RunSummary&) {
 }
 
 void VtkOutput::snapshot(const Simulation& sim, int done, const double* shell_sums) {
-  const auto name = output::snapshot_file_name(done);
-  const auto stats =
-      output::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
-                             sim.state().displacement, done, model_.scene.output, shell_sums);
-  series_.add(done, name);
+  output::SnapshotStats stats;
+  if (collective_) {
+    stats = partitioned_snapshot(sim, done, shell_sums);
+  } else {
+    const auto name = output::snapshot_file_name(done);
+    stats = output::write_snapshot(series_.path().parent_path() / name, model_parts(model_),
+                                   sim.state().displacement, done, model_.scene.output, shell_sums);
+    series_.add(done, name);
+  }
   ++snapshots_;
   bytes_ += stats.bytes;
   seconds_ += stats.seconds;
 }
 
+output::SnapshotStats VtkOutput::partitioned_snapshot(const Simulation& sim, int done,
+                                                      const double* shell_sums) {
+  const auto& comm = *collective_;
+  const auto directory = series_.path().parent_path();
+  // Each step ends with every process knowing whether any failed, so that all stop together
+  // (a process that threw alone would leave the others waiting in the next collective call).
+  auto agreed = [&](auto&& work, const std::string& elsewhere) {
+    std::string error;
+    try {
+      work();
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (error.empty()) error = "unknown error";
+    }
+    if (comm.sum(error.empty() ? 0 : 1) > 0) throw RunError(error.empty() ? elsewhere : error);
+  };
+  const std::string what = "snapshot " + std::to_string(done);
+  output::SnapshotStats stats;
+  agreed(
+      [&] {
+        stats = output::write_snapshot(
+            directory / output::snapshot_piece_file_name(done, comm.rank()), model_parts(model_),
+            sim.state().displacement, done, model_.scene.output, shell_sums);
+      },
+      "another process could not write its piece of VTK " + what);
+  // Every piece is on disk: the .pvtu may name them.
+  const auto name = output::partitioned_snapshot_file_name(done);
+  agreed(
+      [&] {
+        if (comm.rank() == 0) {
+          std::vector<std::string> pieces;
+          for (int r = 0; r < comm.size(); ++r)
+            pieces.push_back(output::snapshot_piece_file_name(done, r));
+          output::write_pvtu(directory / name, stats.arrays, pieces);
+        }
+        series_.add(done, name);  // written by process 0 only (series_ was made so)
+      },
+      "process 0 could not write the .pvtu or the .pvd of VTK " + what);
+  return stats;
+}
+
 std::string VtkOutput::statistics(double run_seconds) const {
   if (snapshots_ == 0) return {};
   char buf[160];
-  std::snprintf(buf, sizeof buf, "vtk: %d snapshot(s), %s each, %.3f s each, %s of the run time\n",
-                snapshots_, megabytes(bytes_ / static_cast<std::uintmax_t>(snapshots_)).c_str(),
-                seconds_ / snapshots_, share(seconds_, run_seconds).c_str());
+  std::snprintf(buf, sizeof buf,
+                "vtk: %d snapshot(s), %s each%s, %.3f s each, %s of the run time\n", snapshots_,
+                megabytes(bytes_ / static_cast<std::uintmax_t>(snapshots_)).c_str(),
+                collective_ ? " (process 0's piece)" : "", seconds_ / snapshots_,
+                share(seconds_, run_seconds).c_str());
   return buf;
 }
 
 // ---- checkpoints and the last good state ---------------------------------------------------
 
+output::ModelIdentity checkpoint_identity(const Model& model, const std::filesystem::path& config,
+                                          const output::LatticePart* part) {
+  std::ifstream in(config, std::ios::binary);
+  if (!in) throw InputError(config.string() + ": cannot open the config file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (model.scene.failure.enabled) failure::check_failure_data(failure_inputs(model));
+  const auto critical =
+      model.scene.failure.enabled ? critical_stretches(model) : std::vector<double>{};
+  if (part) return output::identify(model.scene, model_parts(model), text.str(), critical, *part);
+  return output::identify(model.scene, model_parts(model), text.str(), critical);
+}
+
 CheckpointOutput::CheckpointOutput(const Model& model, output::ModelIdentity identity,
                                    const std::filesystem::path& directory, bool keep_checkpoints,
-                                   bool quiet, const VtkOutput& vtk)
+                                   bool quiet, const VtkOutput& vtk, output::LatticePart part)
     : model_(model),
       identity_(std::move(identity)),
       directory_(directory),
       path_(directory / "checkpoint.h5"),
       keep_(keep_checkpoints),
       quiet_(quiet),
-      vtk_(vtk) {}
+      vtk_(vtk),
+      part_(part) {}
 
 void CheckpointOutput::increment_accepted(const Simulation& sim, bool final) {
   const int every = model_.scene.output.checkpoint_every;
@@ -238,7 +307,8 @@ std::string CheckpointOutput::run_failed(const Simulation&) {
 
 void CheckpointOutput::checkpoint(const RunState& state, double wall,
                                   const std::vector<std::uint8_t>& bonds, bool keep) {
-  const auto stats = output::write_checkpoint(path_, identity_, state, wall, bonds, vtk_.entries());
+  const auto stats =
+      output::write_checkpoint(path_, identity_, state, wall, bonds, vtk_.entries(), part_);
   ++checkpoints_;
   bytes_ += stats.bytes;
   seconds_ += stats.seconds;
@@ -246,11 +316,23 @@ void CheckpointOutput::checkpoint(const RunState& state, double wall,
     char name[48];
     std::snprintf(name, sizeof name, "checkpoint_%06d.h5", state.increment - 1);
     const auto kept = directory_ / name;
-    std::error_code ec;
-    std::filesystem::remove(kept, ec);
-    std::filesystem::create_hard_link(path_, kept, ec);
-    if (ec)
-      std::filesystem::copy_file(path_, kept, std::filesystem::copy_options::overwrite_existing);
+    std::string error;
+    if (!part_.distributed() || part_.collective->rank() == 0) {
+      try {
+        std::error_code ec;
+        std::filesystem::remove(kept, ec);
+        std::filesystem::create_hard_link(path_, kept, ec);
+        if (ec)
+          std::filesystem::copy_file(path_, kept,
+                                     std::filesystem::copy_options::overwrite_existing);
+      } catch (const std::exception& e) {
+        if (!part_.distributed()) throw;
+        error = e.what();
+      }
+    }
+    // Process 0's copy failed: every process stops alike.
+    if (part_.distributed() && part_.collective->sum(error.empty() ? 0 : 1) > 0)
+      throw RunError(error.empty() ? "process 0 could not keep " + kept.string() : error);
   }
 }
 

@@ -13,7 +13,9 @@
 #include "lpm/app/model.hpp"
 #include "lpm/app/observer.hpp"
 #include "lpm/app/simulation.hpp"
+#include "lpm/core/collective.hpp"
 #include "lpm/output/checkpoint.hpp"
+#include "lpm/output/snapshot.hpp"
 #include "lpm/output/vtk.hpp"
 
 namespace lpm::app {
@@ -52,11 +54,16 @@ class SummaryFile : public RunObserver {
 };
 
 /// vtk/snapshot_NNNNNN.vtu (NNNNNN = increments done) every output.vtk_every increments and
-/// after the last one, listed in vtk/series.pvd.
+/// after the last one, listed in vtk/series.pvd. In a distributed run (`collective` not null)
+/// every process writes its owned particles as the piece vtk/snapshot_NNNNNN_pRRRR.vtu and
+/// process 0, once every piece is on disk, the vtk/snapshot_NNNNNN.pvtu that lists them and the
+/// .pvd (docs/distributed.md, "VTK snapshots"); a piece one process cannot write stops every
+/// process with a RunError.
 class VtkOutput : public RunObserver {
  public:
   /// Creates `directory`/vtk (and clears its stale temporaries) when the scene asks for VTK.
-  VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet);
+  VtkOutput(const Model& model, const std::filesystem::path& directory, bool quiet,
+            const core::Collective* collective = nullptr);
   /// After a restart: the .pvd lists the snapshots written up to the checkpoint (those present).
   void restore_series(const std::vector<output::VtkSeries::Entry>& entries);
   const std::vector<output::VtkSeries::Entry>& entries() const { return series_.entries(); }
@@ -71,7 +78,12 @@ class VtkOutput : public RunObserver {
  private:
   void snapshot(const Simulation& sim, int done, const double* shell_sums);
 
+  // A distributed run's snapshot: this process's piece, then process 0's .pvtu and .pvd.
+  output::SnapshotStats partitioned_snapshot(const Simulation& sim, int done,
+                                             const double* shell_sums);
+
   const Model& model_;
+  const core::Collective* collective_;
   output::VtkSeries series_;
   bool quiet_;
   int snapshots_ = 0;
@@ -79,14 +91,22 @@ class VtkOutput : public RunObserver {
   double seconds_ = 0;
 };
 
+/// The checkpoint identity of `model` built from the config file `config` (read again here):
+/// the single-process one, or with `part` a distributed run's (collective, docs/distributed.md
+/// "Checkpoints"). InputError for inconsistent failure data.
+output::ModelIdentity checkpoint_identity(const Model& model, const std::filesystem::path& config,
+                                          const output::LatticePart* part = nullptr);
+
 /// checkpoint.h5 every output.checkpoint_every increments and after the last one (with
 /// `keep_checkpoints` also kept as checkpoint_NNNNNN.h5), after a stop signal, and the last good
 /// state (the start, or the last accepted increment) after a RunError.
 class CheckpointOutput : public RunObserver {
  public:
+  /// `part`: a distributed run's, whose processes write every checkpoint together into one file
+  /// (the kept copies are made by process 0).
   CheckpointOutput(const Model& model, output::ModelIdentity identity,
                    const std::filesystem::path& directory, bool keep_checkpoints, bool quiet,
-                   const VtkOutput& vtk);
+                   const VtkOutput& vtk, output::LatticePart part = {});
 
   /// The state a run starts from is good, too.
   void started(const Simulation& sim) override { remember_good_state(sim, false); }
@@ -115,6 +135,7 @@ class CheckpointOutput : public RunObserver {
   std::filesystem::path directory_, path_;
   bool keep_, quiet_;
   const VtkOutput& vtk_;
+  output::LatticePart part_;
   RunState good_;
   std::vector<std::uint8_t> good_bonds_;
   double good_wall_ = 0;
