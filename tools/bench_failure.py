@@ -16,7 +16,7 @@ that scene instead of the family member (its failure, loading and solver blocks 
 method and the output directory are replaced).
 
 A method "M+local" runs M with local re-equilibration of the failure rows (solver.local, its
-defaults), "M+local2" with 2 hops; plain "M" turns it off even where --config's scene has it.
+defaults), "M+local2" with 2 hops; plain "M" runs with it off (it is on by default).
 
 Usage: tools/bench_failure.py [--sizes 1,2,3] [--methods adr,newton-factor] [--cap SECONDS]
                               [--threads 2] [--out bench/results/failure_family.json] [--plot PNG]
@@ -82,7 +82,7 @@ def start_one(binary, n, method, threads, work, trace, config):
     if local:
         hops = local[len("local"):]
         sc["solver"]["local"] = {"hops": int(hops)} if hops else {}
-    elif "local" in sc.get("solver", {}):
+    else:  # off (it is on by default)
         sc["solver"]["local"] = {"enabled": False}
     with open(cfg, "w") as f:
         json.dump(sc, f)

@@ -260,6 +260,9 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
   options.threads = request.threads;
   options.quiet = request.quiet || !writer;
   options.collective = &comm;
+  // A stop signal is acted on at the end of an increment, once every process agrees
+  // (Simulation::run): the processes stop together and write the checkpoint together.
+  options.stop_signal = request.stop_signal;
   options.total_particles = comm.partition().num_particles();
   options.total_bonds =
       comm.sum(static_cast<std::int64_t>(model.bonds.row_begin[model.particles.num_owned])) / 2;
@@ -294,6 +297,7 @@ RunSummary run_distributed(const RunRequest& request, distributed::Communicator&
   simulation.add_observer(*vtk);
   simulation.add_observer(checkpoints);
   for (RunObserver* observer : request.observers) simulation.add_observer(*observer);
+  if (request.on_ready) request.on_ready();
   const RunSummary summary = simulation.run();
   const auto [broken_here, broken_across] = broken_here_and_across(model);
   const auto broken_by_process = comm.gather_in_order({static_cast<double>(broken_here)});

@@ -91,13 +91,20 @@ int run(int argc, char** argv, [[maybe_unused]] Communicator* comm) {
   request.quiet = args.count("quiet") > 0;
 #ifdef LPM_WITH_MPI
   if (comm) {
-    // No signal handlers: a stop seen by one process only would leave the others waiting; the
-    // default action ends them all.
     if (args.count("validate")) {
       lpm::app::validate_distributed(request, *comm, std::cout);
       return 0;
     }
-    lpm::app::run_distributed(request, *comm, std::cout);
+    // The handlers only set the flag; the processes agree on it at the end of each increment
+    // (Simulation::run), so a signal that reaches some of them first still stops all together.
+    request.stop_signal = &g_stop_signal;
+    request.on_ready = [] {
+      std::signal(SIGINT, on_signal);
+      std::signal(SIGTERM, on_signal);
+    };
+    const auto summary = lpm::app::run_distributed(request, *comm, std::cout);
+    if (summary.stopped_by_signal == SIGINT) return 130;
+    if (summary.stopped_by_signal == SIGTERM) return 143;
     return 0;
   }
 #endif

@@ -582,7 +582,9 @@ RunSummary Simulation::run() {
   solver::RelaxationSettings settings;
   settings.tolerance = scene.solver.tolerance;
   settings.max_iterations = scene.solver.max_iterations;
-  settings.stop = options_.stop_signal;
+  // A distributed run checks the stop only where every process agrees on it (below), never inside
+  // a relaxation: a process that left its ADR loop early would leave the others waiting.
+  settings.stop = options_.collective ? nullptr : options_.stop_signal;
   settings.early_exit_tolerance = 1e-3;
   settings.factor.stencil = scene.solver.factor_stencil == config::FactorStencil::local
                                 ? solver::Stencil::local
@@ -623,9 +625,15 @@ RunSummary Simulation::run() {
       ++state_.increment;
       const bool final = state_.increment > scene.increments || state_.finished;
       for (auto* observer : observers_) observer->increment_accepted(*this, final);
-      if (options_.stop_signal && options_.stop_signal->load() != 0) {
-        stopped_by_signal = options_.stop_signal->load();
-        break;
+      if (options_.stop_signal) {
+        int signal = options_.stop_signal->load();
+        // Distributed: the largest signal number any process has seen (SIGTERM over SIGINT).
+        if (options_.collective)
+          signal = static_cast<int>(options_.collective->max(static_cast<double>(signal)));
+        if (signal != 0) {
+          stopped_by_signal = signal;
+          break;
+        }
       }
     }
     if (tty_ && !options_.quiet) std::fprintf(stderr, "\n");

@@ -138,10 +138,10 @@ def main():
     print(f"restart in the single-process build: "
           f"{'the reference history' if not found else 'DIFFERS'}")
 
-    # A real interruption: the 2-process run stopped (SIGTERM to mpirun, which ends its
-    # processes: a distributed run installs no handler) once it has checkpointed a few
-    # increments, and resumed in the same directory on the restart process counts' first from
-    # whatever checkpoint.h5 it left (written atomically: the last complete one).
+    # A real interruption: the 2-process run stopped (SIGTERM to mpirun, which forwards it to its
+    # processes; they agree on it at the end of the increment and write a checkpoint of it) once
+    # it has checkpointed a few increments, and resumed in the same directory on the restart
+    # process counts' first from the checkpoint.h5 it left (written atomically).
     interrupted = work / "interrupted"
     env = mpi_env()
     job = subprocess.Popen(mpirun + ["-np", str(args.np), args.binary, "--config", str(scene),
