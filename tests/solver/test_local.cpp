@@ -5,8 +5,11 @@
 // the region is the whole lattice, reach the same equilibrium as a global solver.
 #include <doctest/doctest.h>
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <set>
 #include <vector>
@@ -240,4 +243,41 @@ TEST_CASE("local re-equilibration over the whole lattice reaches a global solver
   const auto after = solver->relax(u, 1.0, settings);
   CHECK(after.converged);
   CHECK(after.iterations == 1);
+}
+
+TEST_CASE(
+    "local re-equilibration above the parallel threshold: bitwise the same for 1 and 2 threads") {
+  // A [0/90] block of 24 × 24 × 16 = 9 216 particles, so that a region of most of it runs the
+  // subset kernels' OpenMP loops (core::kParallelMinParticles = 8 192).
+  auto m = test::model_from(test::block_scene(
+      24, 24,
+      R"([{"material": "IM7", "angle": 0, "thickness": 8}, {"material": "IM7", "angle": 90, "thickness": 8}])",
+      R"([{"name": "left", "region": {"face": "x-"}, "fix": ["x", "y", "z"]},
+          {"name": "right", "region": {"face": "x+"}, "displacement": {"x": 0.02}}])"));
+  const std::size_t n = m.particles.size();
+  REQUIRE(n > 9000);
+  std::vector<std::vector<double>> results;
+  std::vector<std::size_t> regions;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    auto solver = solver::make_solver(config::SolverMethod::newton_pcg, m.view(), m.boundary);
+    solver::LocalRelaxation local(solver->equilibrium());
+    solver::RelaxationSettings settings;
+    settings.tolerance = 1e-9;
+    solver::LocalSettings ls;
+    ls.hops = 30;
+    ls.growths = 0;
+    ls.max_fraction = 1.0;
+    ls.max_newton_steps = 2;
+    const std::vector<std::size_t> seeds{n / 2, n / 2 + 1};
+    std::vector<double> u(3 * n, 0.0);
+    const auto stats = local.relax(u, 1.0, seeds, settings, ls);
+    CHECK(stats.newton_steps >= 1);
+    regions.push_back(stats.region_particles);
+    results.push_back(u);
+  }
+  omp_set_num_threads(omp_get_num_procs());
+  CHECK(regions[0] > 8192);
+  CHECK(regions[0] == regions[1]);
+  CHECK(std::memcmp(results[0].data(), results[1].data(), results[0].size() * sizeof(double)) == 0);
 }
