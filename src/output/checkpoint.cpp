@@ -234,20 +234,30 @@ std::uint64_t critical_hash(const std::vector<double>& critical) {
   return xxh64(critical.data(), critical.size() * sizeof(double));
 }
 
-ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
-                       const std::string& config_text, const std::vector<double>& critical) {
+namespace {
+// What a serial and a distributed identity share: the version, the scene and its hash, the
+// increments and the group names.
+ModelIdentity scene_identity(const config::Scene& scene, const ModelParts& model,
+                             const std::string& config_text) {
   ModelIdentity id;
   id.version = LPM_VERSION;
   id.title = scene.title;
   id.config = scene.source.string();
   id.scene_json = model_defining_json(config_text, id.config);
   id.scene_hash = xxh64(id.scene_json.data(), id.scene_json.size());
+  id.increments = scene.increments;
+  for (const auto& g : model.boundary.groups) id.groups.push_back(g.name);
+  return id;
+}
+}  // namespace
+
+ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
+                       const std::string& config_text, const std::vector<double>& critical) {
+  ModelIdentity id = scene_identity(scene, model, config_text);
   id.model_fingerprint = model_fingerprint(model);
   id.critical_hash = critical_hash(critical);
   id.particles = static_cast<std::int64_t>(model.particles.size());
   id.bond_ends = static_cast<std::int64_t>(model.bonds.num_bond_ends());
-  id.increments = scene.increments;
-  for (const auto& g : model.boundary.groups) id.groups.push_back(g.name);
   return id;
 }
 
@@ -367,12 +377,7 @@ std::uint64_t partitioned_model_fingerprint(const ModelParts& m, const LatticePa
 ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
                        const std::string& config_text, const std::vector<double>& critical,
                        const LatticePart& part) {
-  ModelIdentity id;
-  id.version = LPM_VERSION;
-  id.title = scene.title;
-  id.config = scene.source.string();
-  id.scene_json = model_defining_json(config_text, id.config);
-  id.scene_hash = xxh64(id.scene_json.data(), id.scene_json.size());
+  ModelIdentity id = scene_identity(scene, model, config_text);
   id.model_fingerprint = partitioned_model_fingerprint(model, part);
   id.fingerprint_kind = kRowsFingerprint;
   // The owned rows' critical stretches are the whole lattice's in bond-end order: hashed along
@@ -388,8 +393,6 @@ ModelIdentity identify(const config::Scene& scene, const ModelParts& model,
       static_cast<std::int64_t>(part.distributed() ? part.total_particles : model.particles.size());
   id.bond_ends = static_cast<std::int64_t>(part.distributed() ? part.total_bond_ends
                                                               : model.bonds.num_bond_ends());
-  id.increments = scene.increments;
-  for (const auto& g : model.boundary.groups) id.groups.push_back(g.name);
   return id;
 }
 

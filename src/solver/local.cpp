@@ -95,14 +95,14 @@ double LocalRelaxation::evaluate_region(const std::vector<double>& u, double loa
   return std::sqrt(sum);
 }
 
-int LocalRelaxation::solve_region(const std::vector<double>& u, double forcing) {
+int LocalRelaxation::solve_region(const std::vector<double>& u, double forcing,
+                                  int max_iterations) {
   const auto& v = equilibrium_.view();
   const auto& inverse_mass = equilibrium_.inverse_masses();
   const std::size_t m = 3 * region_.size();
-  auto global = [&](std::size_t c) { return 3 * static_cast<std::size_t>(region_[c / 3]) + c % 3; };
   double rz = 0, start_norm = 0;
   for (std::size_t c = 0; c < m; ++c) {
-    const std::size_t k = global(c);
+    const std::size_t k = global_dof(c);
     step_[c] = 0;
     cg_residual_[c] = residual_[c];
     preconditioned_[c] = free_dof(k) ? inverse_mass[k] * residual_[c] : 0.0;
@@ -112,14 +112,14 @@ int LocalRelaxation::solve_region(const std::vector<double>& u, double forcing) 
   }
   start_norm = std::sqrt(start_norm);
   int iterations = 0;
-  for (int it = 0; it < local_max_cg_; ++it) {
+  for (int it = 0; it < max_iterations; ++it) {
     forces::apply_tangent_on(v, with_ring_, region_, u.data(), equilibrium_.shell_sums().data(),
                              p_.data(), direction_sums_.data(), q_.data(),
                              forces::GeometricTerm::tension_only);
     ++iterations;
     double pq = 0;
     for (std::size_t c = 0; c < m; ++c) {
-      const std::size_t k = global(c);
+      const std::size_t k = global_dof(c);
       if (free_dof(k)) pq += p_[k] * q_[k];
     }
     // A direction of no stiffness (a loose piece inside the region): keep the step so far.
@@ -127,7 +127,7 @@ int LocalRelaxation::solve_region(const std::vector<double>& u, double forcing) 
     const double alpha = rz / pq;
     double norm = 0;
     for (std::size_t c = 0; c < m; ++c) {
-      const std::size_t k = global(c);
+      const std::size_t k = global_dof(c);
       if (!free_dof(k)) continue;
       step_[c] += alpha * p_[k];
       cg_residual_[c] -= alpha * q_[k];
@@ -136,19 +136,19 @@ int LocalRelaxation::solve_region(const std::vector<double>& u, double forcing) 
     if (std::sqrt(norm) <= forcing * start_norm) break;
     double rz_next = 0;
     for (std::size_t c = 0; c < m; ++c) {
-      const std::size_t k = global(c);
+      const std::size_t k = global_dof(c);
       preconditioned_[c] = free_dof(k) ? inverse_mass[k] * cg_residual_[c] : 0.0;
       rz_next += cg_residual_[c] * preconditioned_[c];
     }
     const double beta = rz_next / rz;
     rz = rz_next;
     for (std::size_t c = 0; c < m; ++c) {
-      const std::size_t k = global(c);
+      const std::size_t k = global_dof(c);
       p_[k] = preconditioned_[c] + beta * p_[k];
     }
   }
   // p is zero outside the region's free DOFs for the next solve.
-  for (std::size_t c = 0; c < m; ++c) p_[global(c)] = 0.0;
+  for (std::size_t c = 0; c < m; ++c) p_[global_dof(c)] = 0.0;
   return iterations;
 }
 
@@ -156,22 +156,20 @@ void LocalRelaxation::newton_region(std::vector<double>& u, double load_factor, 
                                     const LocalSettings& local, LocalStats& stats) {
   const double n = static_cast<double>(equilibrium_.num_particles());
   const double pass = static_cast<double>(with_ring_.size()) / n;  // one region pass, in lattices
-  local_max_cg_ = local.max_cg_iterations;
   double norm = evaluate_region(u, load_factor);
   stats.work += pass;
   target = std::max(target, local.reduction * norm);
-  auto global = [&](std::size_t c) { return 3 * static_cast<std::size_t>(region_[c / 3]) + c % 3; };
   const std::size_t m = 3 * region_.size();
   for (int step = 0; step < local.max_newton_steps && norm > target; ++step) {
-    const int cg = solve_region(u, kForcing);
+    const int cg = solve_region(u, kForcing, local.max_cg_iterations);
     stats.cg_iterations += cg;
     stats.work += 2.0 * pass * cg;  // a tangent product costs about two force passes
-    for (std::size_t c = 0; c < m; ++c) start_[c] = u[global(c)];
+    for (std::size_t c = 0; c < m; ++c) start_[c] = u[global_dof(c)];
     // Backtracking on the region's residual norm.
     bool accepted = false;
     double t = 1.0, trial = norm;
     for (int halving = 0; halving <= kLineSearchHalvings; ++halving, t *= 0.5) {
-      for (std::size_t c = 0; c < m; ++c) u[global(c)] = start_[c] + t * step_[c];
+      for (std::size_t c = 0; c < m; ++c) u[global_dof(c)] = start_[c] + t * step_[c];
       trial = evaluate_region(u, load_factor);
       stats.work += pass;
       if (trial < norm) {
@@ -181,7 +179,7 @@ void LocalRelaxation::newton_region(std::vector<double>& u, double load_factor, 
     }
     ++stats.newton_steps;
     if (!accepted) {
-      for (std::size_t c = 0; c < m; ++c) u[global(c)] = start_[c];
+      for (std::size_t c = 0; c < m; ++c) u[global_dof(c)] = start_[c];
       evaluate_region(u, load_factor);  // the shell sums of the kept state
       stats.work += pass;
       break;

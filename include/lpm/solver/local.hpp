@@ -57,14 +57,17 @@ class LocalRelaxation {
   // returns its norm.
   double evaluate_region(const std::vector<double>& u, double load_factor);
   // One Newton-CG solve K x = r on the region's free DOFs; returns the CG iterations.
-  int solve_region(const std::vector<double>& u, double forcing);
+  int solve_region(const std::vector<double>& u, double forcing, int max_iterations);
   // Newton on the region until its residual is below `target`.
   void newton_region(std::vector<double>& u, double load_factor, double target,
                      const LocalSettings& local, LocalStats& stats);
   bool free_dof(std::size_t k) const { return equilibrium_.is_free(k); }
+  // The whole-lattice DOF of compact region DOF c (3 per region particle).
+  std::size_t global_dof(std::size_t c) const {
+    return 3 * static_cast<std::size_t>(region_[c / 3]) + c % 3;
+  }
 
   Equilibrium& equilibrium_;
-  int local_max_cg_ = 300;
   std::vector<std::int32_t> hop_;  // per particle: hops from the seeds, -1 = not reached
   std::vector<std::int32_t> region_, with_ring_, visited_;
   std::vector<double> force_, p_, q_, direction_sums_;  // whole-lattice layout
