@@ -421,7 +421,7 @@ void Simulation::warm_start(double lambda_target) {
 }
 
 bool Simulation::relax_and_record(double lambda_target, const solver::RelaxationSettings& settings,
-                                  std::int64_t broken_now, RowKind kind) {
+                                  std::int64_t broken_now, RowKind kind, bool replace_last) {
   auto progress = [&](std::int64_t it, double res) {
     progress_line(lambda_target, it, res, false);
   };
@@ -446,9 +446,18 @@ bool Simulation::relax_and_record(double lambda_target, const solver::Relaxation
         << "); raise solver.max_iterations or use more increments";
     fail_step(msg.str());
   }
-  const std::int64_t iterations = stats.iterations + pending_local_iterations_;
+  std::int64_t iterations = stats.iterations + pending_local_iterations_;
   pending_local_iterations_ = 0;
   state_.total_iterations += iterations;
+  if (replace_last) {
+    // The same row, tightened: it keeps its bond changes and its iterations so far, and its
+    // external work is added again from the row before it.
+    const auto replaced = std::move(state_.history.back());
+    state_.history.pop_back();
+    state_.external_work = state_.history.empty() ? 0.0 : state_.history.back().external_work;
+    broken_now = replaced.bonds_broken_in_row;
+    iterations += replaced.iterations;
+  }
   const double residual = stats.residual / stats.reference;
   record_row(measure(state_.increment, lambda_target, iterations, residual, broken_now));
   for (auto* observer : observers_) observer->row_recorded(*this, kind);
@@ -494,8 +503,22 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
   if (allow_cut && failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) >
                        1.0 + failure.overshoot)
     return Outcome::cut_back;
+  // Rows inside a cascade are relaxed to solver.cascade_tolerance; the cascade ends only where
+  // a relaxation to the full tolerance finds nothing more to break (docs/solvers.md, "Cascade
+  // tolerance"). The step's first row and its last are at the full tolerance.
+  const double tight = settings.tolerance;
+  const double loose = std::max(tight, model_.scene.solver.cascade_tolerance);
+  bool last_row_loose = false;
   int rebalances = 0;
-  while (failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) >= 1.0) {
+  while (true) {
+    if (failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) < 1.0) {
+      if (!last_row_loose) break;
+      last_row_loose = false;
+      ++tightened_rows_;
+      if (!relax_and_record(lambda_target, settings, 0, RowKind::failure, true))
+        return Outcome::interrupted;
+      continue;
+    }
     // Too many re-equilibrations in one step: retry with a smaller step.
     if (rebalances >= failure.max_rebalances && allow_cut) return Outcome::cut_back;
     const double energy_before = state_.history.back().strain_energy;
@@ -513,9 +536,12 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
         forces::strain_energy(view, u.data(), shell_scratch_.data(), options_.collective);
     state_.released_energy += energy_before - energy_after;
     settings.early_exit = post_peak_exit(history_mark_);
+    settings.tolerance = loose;
     if (local_) relax_locally(lambda_target, settings);
-    if (!relax_and_record(lambda_target, settings, result.broken, RowKind::failure))
-      return Outcome::interrupted;
+    const bool relaxed = relax_and_record(lambda_target, settings, result.broken, RowKind::failure);
+    settings.tolerance = tight;
+    if (!relaxed) return Outcome::interrupted;
+    last_row_loose = loose > tight;
     ++rebalances;
     // Post-peak stop inside a cascade: the specimen has lost the given fraction of its peak.
     if (below_stop_fraction(peak_since(history_mark_))) break;
@@ -660,6 +686,10 @@ RunSummary Simulation::run() {
           100.0 * t.region_particles / rows / static_cast<double>(model_.particles.num_owned),
           t.largest_region, t.work, t.work / rows);
     }
+    if (tightened_rows_ > 0 && !options_.quiet)
+      std::fprintf(stderr, "cascade tolerance %.1e: %lld cascades ended by a relaxation to %.1e\n",
+                   scene.solver.cascade_tolerance, static_cast<long long>(tightened_rows_),
+                   scene.solver.tolerance);
 
     RunSummary summary = summarize();
     summary.stopped_by_signal = stopped_by_signal;

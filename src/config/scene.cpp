@@ -588,6 +588,13 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
     scene.solver.tolerance = solver.positive("tolerance", scene.solver.tolerance);
     if (scene.solver.tolerance >= 1.0)
       solver.fail("tolerance", "a relative tolerance below 1 (e.g. 1e-6)");
+    if (solver.has("cascade_tolerance")) {
+      scene.solver.cascade_tolerance = solver.positive("cascade_tolerance", 0.0);
+      if (scene.solver.cascade_tolerance >= 1.0 ||
+          scene.solver.cascade_tolerance < scene.solver.tolerance)
+        solver.fail("cascade_tolerance",
+                    "a relative tolerance in [solver.tolerance, 1) (e.g. 1e-4)");
+    }
     scene.solver.max_iterations =
         solver.integer("max_iterations", scene.solver.max_iterations, 1, std::int64_t{1} << 50);
     if (solver.has("local")) {

@@ -134,6 +134,18 @@ long max_broken(const fs::path& history) {
   return best;
 }
 
+// Rows of a history whose relative residual is above `tolerance`.
+long rows_above(const fs::path& history, double tolerance) {
+  const auto rows = csv_rows(slurp(history));
+  if (rows.size() < 2) return 0;
+  const auto col = std::find(rows[0].begin(), rows[0].end(), "residual") - rows[0].begin();
+  long count = 0;
+  for (std::size_t r = 1; r < rows.size(); ++r)
+    if (static_cast<std::size_t>(col) < rows[r].size())
+      count += std::stod(rows[r][col]) > tolerance;
+  return count;
+}
+
 std::size_t history_rows(const fs::path& history) {
   const auto rows = csv_rows(slurp(history));
   return rows.empty() ? 0 : rows.size() - 1;
@@ -215,11 +227,13 @@ void check_same_snapshots(const fs::path& ref, const fs::path& resumed, int incr
 }
 
 /// SIGTERM a run once bonds have broken, resume it, compare with an uninterrupted run.
-void sigterm_and_resume(int threads, const std::string& solver = "") {
+/// Returns the rows of the uninterrupted run's history above the default tolerance (1e-6).
+long sigterm_and_resume(int threads, const std::string& solver = "") {
   const auto dir = scratch("sigterm" + std::to_string(threads) +
-                           (solver.empty()                                   ? ""
-                            : solver.find("newton-amg") != std::string::npos ? "a"
-                                                                             : "f"));
+                           (solver.empty()                                          ? ""
+                            : solver.find("newton-amg") != std::string::npos        ? "a"
+                            : solver.find("cascade_tolerance") != std::string::npos ? "fc"
+                                                                                    : "f"));
   const auto config = dir / "coupon.json";
   write(config, notched_coupon(solver));
   const std::string t = std::to_string(threads);
@@ -231,6 +245,7 @@ void sigterm_and_resume(int threads, const std::string& solver = "") {
   REQUIRE(r.exit_code == 0);
   const long final_broken = max_broken(ref / "history.csv");
   REQUIRE(final_broken > 0);
+  const long loose_rows = rows_above(ref / "history.csv", 1e-6);
 
   // Triggers, latest first: bonds have broken (so they break before and after the restart
   // point); if the run finished before the signal arrived, retry with an earlier trigger.
@@ -274,6 +289,7 @@ void sigterm_and_resume(int threads, const std::string& solver = "") {
   check_same_snapshots(ref, cut, 5);
   CHECK(temporaries_in(cut).empty());
   fs::remove_all(dir);
+  return loose_rows;
 }
 
 // Expected point data of a snapshot, from a checkpoint of the same state (positions, displacement,
@@ -356,6 +372,15 @@ TEST_CASE(
   // The factor in use at the start of a step is that of the step's bond states, whether it was
   // kept from earlier steps or computed after the restart (solver/newton.cpp).
   sigterm_and_resume(2, R"( "solver": {"method": "newton-factor"},)");
+}
+
+TEST_CASE(
+    "restart: cascade rows relaxed to solver.cascade_tolerance, each cascade ended at the full "
+    "tolerance, SIGTERM mid-run, --restart ends bitwise identical") {
+  // A cascade's loose rows and the relaxation that ends it happen inside one step; a checkpoint
+  // holds the state after an accepted step, at the full tolerance.
+  CHECK(sigterm_and_resume(
+            2, R"( "solver": {"method": "newton-factor", "cascade_tolerance": 1e-3},)") > 0);
 }
 
 #ifdef LPM_HAVE_HYPRE

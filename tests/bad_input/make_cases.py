@@ -135,6 +135,8 @@ def f(c): c['solver']['tolerance'] = -1e-6
 case('tolerance_negative', f, '{case}: solver.tolerance: expected a positive number, got -1e-06')
 def f(c): c['solver']['tolerance'] = 1
 case('tolerance_one', f, '{case}: solver.tolerance: expected a relative tolerance below 1 (e.g. 1e-6), got 1')
+def f(c): c['solver']['cascade_tolerance'] = 1e-7
+case('cascade_tolerance_below_tolerance', f, '{case}: solver.cascade_tolerance: expected a relative tolerance in [solver.tolerance, 1) (e.g. 1e-4), got 1e-07')
 def f(c): c['solver']['max_iterations'] = 0
 case('max_iterations_zero', f, '{case}: solver.max_iterations: expected an integer in [1, ')
 def f(c): c['failure'] = {'enabled': True, 'scatter': 0.6}

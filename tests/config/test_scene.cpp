@@ -72,6 +72,14 @@ TEST_CASE("errors name the JSON path and what was expected") {
             .find("loading.increments: expected an integer in [1,") != std::string::npos);
   CHECK(error_of(with(kMinimal, R"("specimen")", R"("solver": {"tolerance": -1}, "specimen")"))
             .find("solver.tolerance: expected a positive number") != std::string::npos);
+  // A cascade tolerance tighter than the tolerance itself would end cascades looser than a step.
+  CHECK(error_of(with(kMinimal, R"("specimen")",
+                      R"("solver": {"tolerance": 1e-6, "cascade_tolerance": 1e-7}, "specimen")"))
+            .find("solver.cascade_tolerance: expected a relative tolerance in [solver.tolerance, "
+                  "1)") != std::string::npos);
+  CHECK(
+      error_of(with(kMinimal, R"("specimen")", R"("solver": {"cascade_tolerance": 1}, "specimen")"))
+          .find("solver.cascade_tolerance") != std::string::npos);
   CHECK(error_of(with(kMinimal, R"("name": "right")", R"("name": "left")"))
             .find("boundary[1].name") != std::string::npos);
   CHECK(error_of(with(kMinimal, R"("E": 70e9, "nu": 0.33)", R"("E": 70e9, "nu": 0.33, "E1": 3)"))

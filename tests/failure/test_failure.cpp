@@ -466,9 +466,14 @@ TEST_CASE(
   // Local re-equilibration before each failure row's global solve (solver.local): the same
   // equilibria, reached from another starting point.
   methods.push_back("newton-factor+local");
+  // And cascade rows relaxed to 1e-3 only, every cascade ended at the full tolerance
+  // (solver.cascade_tolerance): other intermediate states, the same end of every step.
+  methods.push_back("newton-factor+local+cascade");
   for (const auto& name : methods) {
-    const bool local = name.ends_with("+local");
-    const std::string method = local ? name.substr(0, name.size() - 6) : name;
+    const bool cascade = name.ends_with("+cascade");
+    std::string method = cascade ? name.substr(0, name.size() - 8) : name;
+    const bool local = method.ends_with("+local");
+    if (local) method.resize(method.size() - 6);
     auto scene =
         coupon(0.0625, 1.5, 0.75, {{0, 0.25}, {90, 0.25}, {90, 0.25}, {0, 0.25}}, 0.02, 20);
     scene["specimen"]["cutouts"] = {
@@ -477,19 +482,40 @@ TEST_CASE(
     scene["failure"]["stop_at_load_fraction"] = 0.8;
     scene["solver"]["method"] = method;
     if (local) scene["solver"]["local"] = {{"hops", 2}, {"growths", 1}};
-    const auto r = run(scene, "methods_" + (local ? method + "_local" : method));
+    if (cascade) scene["solver"]["cascade_tolerance"] = 1e-3;
+    const auto r =
+        run(scene, "methods_" + method + (local ? "_local" : "") + (cascade ? "_cascade" : ""));
     const auto row = first_break_row(r);
     REQUIRE(row > 0);
     REQUIRE(row < r.history.size());
     first.push_back(fx(r, row - 1));
     peak.push_back(peak_force(r));
     broken.push_back(r.summary.broken_bonds);
-    MESSAGE(name << ": load at the first break " << first.back() << ", peak " << peak.back()
-                   << ", " << r.history.size() << " rows, " << r.summary.broken_bonds << " bonds, "
-                   << r.summary.total_iterations << " iterations, " << r.summary.wall_seconds
-                   << " s");
+    MESSAGE(name << ": load at the first break " << first.back() << ", peak " << peak.back() << ", "
+                 << r.history.size() << " rows, " << r.summary.broken_bonds << " bonds, "
+                 << r.summary.total_iterations << " iterations, " << r.summary.wall_seconds
+                 << " s");
     CHECK(r.symmetric_every_row);
     CHECK(r.finite_every_row);
+    if (cascade) {
+      // Every step ends at the full tolerance (1e-6), its last row tightened; rows inside the
+      // cascades stopped earlier. The history's very last row may be a post-peak stop.
+      int loose_rows = 0, step_ends = 0;
+      for (std::size_t i = 0; i + 1 < r.history.size(); ++i) {
+        const auto& here = r.history[i];
+        const auto& next = r.history[i + 1];
+        const bool step_end =
+            next.increment != here.increment || next.load_factor != here.load_factor;
+        if (step_end) {
+          ++step_ends;
+          CHECK(here.residual <= 1e-6);
+        }
+        loose_rows += here.residual > 1e-6;
+      }
+      MESSAGE("cascade tolerance: " << loose_rows << " rows above 1e-6, " << step_ends
+                                    << " step ends");
+      CHECK(loose_rows > 0);
+    }
   }
   for (std::size_t m = 1; m < first.size(); ++m) {
     CAPTURE(m);
@@ -499,10 +525,10 @@ TEST_CASE(
   // The two factor-class preconditioners of one matrix (the CHOLMOD factor and BoomerAMG): the
   // same breaking sequence to the stop, within a few bonds (the breaking order depends on the
   // last digits of near-ties).
-  if (methods.size() > 4) {
-    CHECK(std::abs(peak[3] / peak[2] - 1) < 0.002);
-    CHECK(std::abs(double(broken[3]) / double(broken[2]) - 1) < 0.05);
-  }
+#ifdef LPM_HAVE_HYPRE
+  CHECK(std::abs(peak[3] / peak[2] - 1) < 0.002);
+  CHECK(std::abs(double(broken[3]) / double(broken[2]) - 1) < 0.05);
+#endif
 }
 
 namespace {

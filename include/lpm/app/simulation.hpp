@@ -115,7 +115,7 @@ class Simulation {
   /// Relax at `lambda_target` and append the converged state's history row (`broken_now`: bonds
   /// broken just before). False if a stop signal abandoned the relaxation; RunError if it failed.
   bool relax_and_record(double lambda_target, const solver::RelaxationSettings& settings,
-                        std::int64_t broken_now, RowKind kind);
+                        std::int64_t broken_now, RowKind kind, bool replace_last = false);
   /// Break the most critical bond(s) and re-relax at the same load until nothing breaks. Returns
   /// cut_back when the step overshot the onset of breaking or the cascade runs away (and
   /// `allow_cut`).
@@ -174,6 +174,7 @@ class Simulation {
     std::size_t largest_region = 0;
   } local_totals_;
   std::int64_t pending_local_iterations_ = 0;
+  std::int64_t tightened_rows_ = 0;  // cascade rows relaxed again to the full tolerance
   RunState saved_state_;          // the state at the start of a step, without history rows (undo)
   std::size_t history_mark_ = 0;  // history rows at the start of the step
   // Detached fragments of the current step: frozen particles (empty without failure) and the

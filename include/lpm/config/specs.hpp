@@ -120,6 +120,8 @@ struct SolverSpec {
   SolverMethod method = SolverMethod::automatic;
   FactorStencil factor_stencil = FactorStencil::local;
   double tolerance = 1e-6;
+  // Failure rows inside a cascade are relaxed to this (>= tolerance); 0 = the tolerance itself.
+  double cascade_tolerance = 0;
   std::int64_t max_iterations = 200000;
   LocalSpec local;
 };
