@@ -594,6 +594,8 @@ Scene parse_scene(const std::string& text, const std::filesystem::path& source_n
           scene.solver.cascade_tolerance < scene.solver.tolerance)
         solver.fail("cascade_tolerance",
                     "a relative tolerance in [solver.tolerance, 1) (e.g. 1e-4)");
+    } else {
+      scene.solver.cascade_tolerance = default_cascade_tolerance(scene.solver.tolerance);
     }
     scene.solver.max_iterations =
         solver.integer("max_iterations", scene.solver.max_iterations, 1, std::int64_t{1} << 50);

@@ -481,6 +481,9 @@ TEST_CASE(
     scene["failure"]["scatter"] = 0.02;
     scene["failure"]["stop_at_load_fraction"] = 0.8;
     scene["solver"]["method"] = method;
+    // The reference, ADR, relaxes every row to the tolerance; the others run with the default
+    // cascade tolerance (100 × the tolerance) unless the variant says 1e-3.
+    if (method == "adr") scene["solver"]["cascade_tolerance"] = 1e-6;
     if (local) scene["solver"]["local"] = {{"hops", 2}, {"growths", 1}};
     if (cascade) scene["solver"]["cascade_tolerance"] = 1e-3;
     const auto r =

@@ -111,17 +111,24 @@ struct LocalSpec {
   bool enabled = true;
   bool given = false;          // the scene has a solver.local object (a distributed run refuses it)
   int hops = 4;                // radius of the first region, in intact-bond hops
-  int growths = 2;             // doublings of the radius while the residual test fails
+  int growths = 0;             // doublings of the radius while the residual test fails
   double max_fraction = 0.25;  // largest region, as a share of the particles
   double reduction = 0.05;     // relax each region until its residual fell by this factor
 };
+
+/// The cascade tolerance a scene gets when it sets none: two decades above the tolerance (where
+/// the breaking paths measured the same as at the tolerance itself; docs/solvers.md), below 1.
+constexpr double default_cascade_tolerance(double tolerance) {
+  return 100 * tolerance < 1.0 ? 100 * tolerance : tolerance;
+}
 
 struct SolverSpec {
   SolverMethod method = SolverMethod::automatic;
   FactorStencil factor_stencil = FactorStencil::local;
   double tolerance = 1e-6;
-  // Failure rows inside a cascade are relaxed to this (>= tolerance); 0 = the tolerance itself.
-  double cascade_tolerance = 0;
+  // Failure rows inside a cascade are relaxed to this (>= tolerance; docs/solvers.md, "Cascade
+  // tolerance"); equal to the tolerance, every row is relaxed to it.
+  double cascade_tolerance = default_cascade_tolerance(1e-6);
   std::int64_t max_iterations = 200000;
   LocalSpec local;
 };

@@ -18,7 +18,7 @@ namespace lpm::solver {
 
 struct LocalSettings {
   int hops = 4;                // the first region: particles within this many intact-bond hops
-  int growths = 2;             // then at most this many doublings of the radius
+  int growths = 0;             // then at most this many doublings of the radius
   double max_fraction = 0.25;  // never a region of more than this share of the particles
   // The region is relaxed until its residual fell by this factor (or below a tenth of the whole
   // lattice's tolerance): the ring outside it, which it cannot relax, limits what more would buy.
