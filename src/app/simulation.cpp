@@ -122,6 +122,11 @@ void copy_run_state(const RunState& from, RunState& to, bool arrays) {
         T().swap(target);
     } else if constexpr (std::is_same_v<T, std::vector<output::HistoryRow>>) {
       // history rows: kept by the callers (only ever appended, or truncated by an undo)
+    } else if constexpr (std::is_same_v<T, solver::PreconditionerBasis>) {
+      if (arrays)
+        target = from.*field.member;
+      else
+        target = T{};
     } else {
       static_assert(output::kUnhandledFieldType<T>, "copy_run_state: unknown field type");
     }
@@ -186,6 +191,8 @@ Simulation::Simulation(Model& model, RunOptions options)
 
 void Simulation::restore(RunState state) {
   state_ = std::move(state);
+  // The preconditioner the uninterrupted run had at this state, rebuilt at the first Newton step.
+  if (!options_.collective) solver_->restore_preconditioner(state_.preconditioner);
   for (const auto& row : state_.history)
     peak_abs_load_ = std::max(peak_abs_load_, std::abs(loaded_force(row)));
   solver_->set_frozen(model_.scene.failure.enabled
@@ -554,6 +561,9 @@ void Simulation::accept_step(double lambda_target) {
   state_.lambda = lambda_target;
   peak_abs_load_ = peak_since(history_mark_);
   if (below_stop_fraction(peak_abs_load_)) state_.finished = true;
+  // The preconditioner is kept across steps: a checkpoint of this state stores what it was built
+  // from (a distributed run refreshes it at every step start instead and stores none).
+  if (!options_.collective) state_.preconditioner = solver_->preconditioner_basis();
 }
 
 bool Simulation::below_stop_fraction(double peak) const {
@@ -574,8 +584,13 @@ Simulation::Outcome Simulation::advance(double lambda_target,
     const double members = group_size(static_cast<std::size_t>(loaded_group_));
     settings.reference_floor = 0.1 * peak_abs_load_ / std::sqrt(members);
   }
-  // A factor preconditioner starts every step from the bond states at its start (bitwise restarts).
-  solver_->refresh_preconditioner();
+  // An assembled preconditioner (factor, AMG) is kept across steps, rebuilt when CG needs many
+  // iterations or the lattice has just lost its first bonds; a checkpoint stores its basis, so a
+  // restarted run rebuilds the same one (docs/solvers.md, "When the factor is refreshed"). A
+  // distributed run's checkpoint stores no basis (its per-DOF arrays would need the ghosts'
+  // values and the slices of every partition): it starts every step from the step's state.
+  solver_->refresh_preconditioner(options_.collective ? solver::RefreshPolicy::every_step
+                                                      : solver::RefreshPolicy::kept);
   begin_step();
   warm_start(lambda_target);
   // Converge first, then break the most critical bond(s), re-relax at the same load, repeat

@@ -174,6 +174,34 @@ std::vector<Row> get_rows(const H5Reader& in, const std::string& group, std::siz
   return out;
 }
 
+// The preconditioner basis (solver/preconditioner_basis.hpp) under `group`: its kind, then arrays
+// of the lengths that kind has (InputError naming the dataset otherwise), with 0/1 flags and
+// intact/broken bond states.
+solver::PreconditionerBasis read_basis(const H5Reader& in, const std::string& group,
+                                       std::size_t dofs, std::size_t bond_ends,
+                                       const std::string& where) {
+  using Basis = solver::PreconditionerBasis;
+  solver::PreconditionerBasis basis;
+  const auto kind = in.scalar_i64(group + "kind");
+  if (kind < Basis::none || kind > Basis::damaged)
+    throw InputError(where + ": " + group + "kind " + std::to_string(kind) +
+                     " is not a preconditioner basis (0 none, 1 intact, 2 damaged)");
+  basis.kind = static_cast<Basis::Kind>(kind);
+  const bool built = basis.kind != Basis::none, damaged = basis.kind == Basis::damaged;
+  basis.constrained = in.get_u8(group + "constrained", built ? dofs : 0);
+  basis.displacement = in.get_f64(group + "displacement", damaged ? dofs : 0);
+  basis.bond_state = in.get_u8(group + "bond_state", damaged ? bond_ends : 0);
+  auto check = [&](const std::vector<std::uint8_t>& values, const char* name) {
+    for (std::size_t k = 0; k < values.size(); ++k)
+      if (values[k] > 1)
+        throw InputError(where + ": " + group + name + " holds the invalid value " +
+                         std::to_string(values[k]) + " at " + std::to_string(k));
+  };
+  check(basis.constrained, "constrained");
+  check(basis.bond_state, "bond_state");  // bonds::kIntact = 0, kBroken = 1
+  return basis;
+}
+
 }  // namespace
 
 std::string model_defining_json(const std::string& config_text, const std::string& file) {
@@ -463,6 +491,16 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
     } else if constexpr (std::is_same_v<T, std::vector<double>>) {
       put_split(name, std::span<const double>(value), 3 * part.num_owned, 3 * part.first_particle,
                 3 * part.total_particles);
+    } else if constexpr (std::is_same_v<T, solver::PreconditionerBasis>) {
+      // Whole arrays, not slices: a distributed run stores no basis (app::Simulation refreshes
+      // its preconditioner at every step start), so its arrays are empty, common to every process.
+      if (part.distributed() && value.kind != solver::PreconditionerBasis::none)
+        throw std::logic_error("a distributed checkpoint stores no preconditioner basis");
+      const std::string group = std::string(field.name) + "/";
+      out.put_scalar(group + "kind", static_cast<std::int64_t>(value.kind));
+      out.put(group + "constrained", std::span<const std::uint8_t>(value.constrained));
+      out.put(group + "displacement", std::span<const double>(value.displacement));
+      out.put(group + "bond_state", std::span<const std::uint8_t>(value.bond_state));
     } else if constexpr (!kIsRows<T>) {
       static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
     }
@@ -524,10 +562,15 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const LatticePart&
   if (!in.has("kind") || in.get_string("kind") != kKind)
     throw bad("not an lpm-dr run checkpoint (an lpm-dr archive of another kind)");
   const auto layout = in.scalar_i64("layout_version");
-  if (layout < 1 || layout > kCheckpointLayoutVersion)
+  // Layout 1 had no preconditioner basis: a run resumed from it could not repeat the
+  // uninterrupted run's arithmetic, so it is refused rather than resumed differently.
+  if (layout != kCheckpointLayoutVersion)
     throw bad("checkpoint layout version " + std::to_string(layout) +
-              " is not supported (this lpm-dr reads 1.." +
-              std::to_string(kCheckpointLayoutVersion) + ")");
+              " is not supported (this lpm-dr reads " + std::to_string(kCheckpointLayoutVersion) +
+              (layout < kCheckpointLayoutVersion
+                   ? "; it was written by an older lpm-dr, whose preconditioner basis it lacks"
+                   : "") +
+              ")");
 
   Checkpoint c;
   auto& id = c.identity;
@@ -571,6 +614,9 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const LatticePart&
       value = from_stored<T>(in.scalar_i64(name), name, where);
     } else if constexpr (std::is_same_v<T, std::vector<double>>) {
       value = split_array(name);
+    } else if constexpr (std::is_same_v<T, solver::PreconditionerBasis>) {
+      value = read_basis(in, std::string(field.name) + "/", dofs,
+                         static_cast<std::size_t>(id.bond_ends), where);
     } else if constexpr (!kIsRows<T>) {
       static_assert(kUnhandledFieldType<T>, "checkpoint: no dataset for this field type");
     }

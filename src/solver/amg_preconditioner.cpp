@@ -16,8 +16,8 @@ AmgPreconditioner::~AmgPreconditioner() = default;
 bool AmgPreconditioner::prepare(Equilibrium& equilibrium, const std::vector<double>& u,
                                 const RelaxationSettings& settings, RelaxationStats& stats,
                                 const MessageSink& note) {
-  if (settings.amg.rebuild_after_breaks && bonds_changed_since_setup(equilibrium)) stale_ = true;
-  if (!stale_ && amg_->ready()) return true;
+  if (settings.amg.rebuild_after_breaks && basis_.bonds_changed(equilibrium)) basis_.mark_stale();
+  if (!basis_.stale() && amg_->ready()) return true;
   return build(equilibrium, u, settings, stats, note);
 }
 
@@ -31,13 +31,7 @@ void AmgPreconditioner::apply(const Equilibrium& equilibrium, const std::vector<
 
 void AmgPreconditioner::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
                                           const RelaxationSettings& settings) {
-  if (cg_iterations > settings.amg.refresh_iterations &&
-      (bonds_changed_since_setup(equilibrium) || damaged_))
-    stale_ = true;
-}
-
-void AmgPreconditioner::refresh(const Equilibrium& equilibrium) {
-  if (bonds_changed_since_setup(equilibrium) || damaged_) stale_ = true;
+  basis_.linear_solve_done(equilibrium, cg_iterations, settings.amg.refresh_iterations);
 }
 
 bool AmgPreconditioner::build(Equilibrium& equilibrium, const std::vector<double>& u,
@@ -48,8 +42,9 @@ bool AmgPreconditioner::build(Equilibrium& equilibrium, const std::vector<double
   };
   if (matrix_.num_particles == 0)
     matrix_ = stiffness_pattern(equilibrium.view(), settings.factor.stencil);
-  damaged_ =
-      assemble_preconditioner_matrix(equilibrium, u, settings.factor.shift, constrained_, matrix_);
+  // The matrix of the basis (preconditioner.hpp); a restarted run's first set-up is of the
+  // checkpoint's basis.
+  basis_.assemble(equilibrium, u, settings.factor.shift, matrix_);
   // A distributed run: this process's owned rows of the whole matrix, numbered in the whole
   // lattice's order, on every process at once (solver/boomeramg.hpp).
   const core::Collective* collective = equilibrium.collective();
@@ -59,8 +54,7 @@ bool AmgPreconditioner::build(Equilibrium& equilibrium, const std::vector<double
   if (collective) error = static_cast<int>(collective->max(static_cast<double>(error != 0)));
   ++setups_;
   ++stats.factorizations;
-  stale_ = false;
-  built_revision_ = equilibrium.bond_state_revision();
+  basis_.built(equilibrium, error == 0);
   const auto& s = amg_->stats();
   if (setups_ == 1 || error != 0) {
     std::ostringstream msg;
@@ -73,11 +67,7 @@ bool AmgPreconditioner::build(Equilibrium& equilibrium, const std::vector<double
     if (error != 0) msg << "; hypre error " << error << ": adr takes over for this step";
     note(msg.str());
   }
-  if (error != 0) {
-    stale_ = true;
-    return false;
-  }
-  return true;
+  return error == 0;
 }
 
 }  // namespace lpm::solver

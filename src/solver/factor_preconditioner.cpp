@@ -26,7 +26,7 @@ std::string bytes_text(double bytes) {
 bool FactorPreconditioner::prepare(Equilibrium& equilibrium, const std::vector<double>& u,
                                    const RelaxationSettings& settings, RelaxationStats& stats,
                                    const MessageSink& note) {
-  if (!factor_stale_ && factor_ && factor_->factorized()) return true;
+  if (!basis_.stale() && factor_ && factor_->factorized()) return true;
   return build_factor(equilibrium, u, settings, stats, note);
 }
 
@@ -40,13 +40,7 @@ void FactorPreconditioner::apply(const Equilibrium& equilibrium, const std::vect
 
 void FactorPreconditioner::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
                                              const RelaxationSettings& settings) {
-  if (cg_iterations > settings.factor.refresh_iterations &&
-      (bonds_changed_since_factor(equilibrium) || damaged_))
-    factor_stale_ = true;
-}
-
-void FactorPreconditioner::refresh(const Equilibrium& equilibrium) {
-  if (bonds_changed_since_factor(equilibrium) || damaged_) factor_stale_ = true;
+  basis_.linear_solve_done(equilibrium, cg_iterations, settings.factor.refresh_iterations);
 }
 
 bool FactorPreconditioner::build_factor(Equilibrium& equilibrium, const std::vector<double>& u,
@@ -62,7 +56,6 @@ bool FactorPreconditioner::build_factor(Equilibrium& equilibrium, const std::vec
     return false;
   }
   const auto& view = equilibrium.view();
-  const std::size_t n = equilibrium.num_particles();
   if (!factor_) {
     factor_ = std::make_unique<SparseCholesky>();
     factor_matrix_ = stiffness_pattern(view, settings.factor.stencil);
@@ -86,12 +79,11 @@ bool FactorPreconditioner::build_factor(Equilibrium& equilibrium, const std::vec
       return false;
     }
     note(msg.str());
-    constrained_.assign(3 * n, 0);
   }
-  // The matrix at the current bond states (preconditioner.hpp): the reference-geometry material
-  // stiffness while intact, the tension-only tangent at u once bonds have broken.
-  damaged_ = assemble_preconditioner_matrix(equilibrium, u, settings.factor.shift, constrained_,
-                                            factor_matrix_);
+  // The matrix of the basis (preconditioner.hpp): the reference-geometry material stiffness while
+  // intact, the tension-only tangent at u once bonds have broken; a restarted run's first factor
+  // is of the checkpoint's basis.
+  basis_.assemble(equilibrium, u, settings.factor.shift, factor_matrix_);
   // A long factorisation says so before it starts (CHOLMOD reports no progress of its own): the
   // time from the flop count at the rate of the last one (16 GFlop/s, one BLAS thread, before).
   const double rate = factor_->factorizations() > 0 && factor_->last_factor_seconds() > 0
@@ -113,15 +105,13 @@ bool FactorPreconditioner::build_factor(Equilibrium& equilibrium, const std::vec
     msg << "solver: first factorisation " << factor_->last_factor_seconds() << " s";
     note(msg.str());
   }
-  factor_stale_ = false;
-  factored_revision_ = equilibrium.bond_state_revision();
+  basis_.built(equilibrium, ok);
   if (!ok) {
     // Not positive definite: a mechanism the fragment search does not catch (a chain of particles
     // hanging by single bonds) or a scene without enough supports. Jacobi-free ADR copes with both.
     note(
         "solver: the stiffness is not positive definite (an unsupported mechanism?); adr takes "
         "over for this step");
-    factor_stale_ = true;
   }
   return ok;
 }

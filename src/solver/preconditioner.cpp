@@ -1,5 +1,7 @@
 #include "lpm/solver/preconditioner.hpp"
 
+#include <algorithm>
+
 #include "lpm/core/reduce.hpp"
 
 namespace lpm::solver {
@@ -12,6 +14,21 @@ void DiagonalPreconditioner::apply(const Equilibrium& equilibrium, const std::ve
   for (std::ptrdiff_t k = 0; k < m; ++k)
     z[k] = equilibrium.is_free(static_cast<std::size_t>(k)) ? r[k] * inverse_mass[k] : 0.0;
 }
+
+namespace {
+// A small shift keeps the matrix definite when broken bonds leave mechanisms that the fragment
+// search does not freeze (e.g. fibre chains of a cracked 90° ply held by normal bonds only:
+// sliding is resisted only at second order). It depends on the constants only (reproducible).
+void shift_free_diagonals(const Equilibrium& equilibrium, double shift,
+                          const std::vector<std::uint8_t>& constrained, BlockSparseMatrix& K) {
+  const double diagonal_shift = shift * equilibrium.max_spring_constant();
+  for (std::size_t i = 0; i < equilibrium.num_particles(); ++i) {
+    double* block = &K.value[9 * static_cast<std::size_t>(K.find(i, static_cast<std::int32_t>(i)))];
+    for (int r = 0; r < 3; ++r)
+      if (!constrained[3 * i + r]) block[4 * r] += diagonal_shift;
+  }
+}
+}  // namespace
 
 bool assemble_preconditioner_matrix(Equilibrium& equilibrium, const std::vector<double>& u,
                                     double shift, std::vector<std::uint8_t>& constrained,
@@ -46,16 +63,82 @@ bool assemble_preconditioner_matrix(Equilibrium& equilibrium, const std::vector<
   } else {
     assemble_stiffness(view, nullptr, nullptr, constrained.data(), K);
   }
-  // A small shift keeps the matrix definite when broken bonds leave mechanisms that the fragment
-  // search does not freeze (e.g. fibre chains of a cracked 90° ply held by normal bonds only:
-  // sliding is resisted only at second order). It depends on the constants only (reproducible).
-  const double diagonal_shift = shift * equilibrium.max_spring_constant();
-  for (std::size_t i = 0; i < n; ++i) {
-    double* block = &K.value[9 * static_cast<std::size_t>(K.find(i, static_cast<std::int32_t>(i)))];
-    for (int r = 0; r < 3; ++r)
-      if (!constrained[3 * i + r]) block[4 * r] += diagonal_shift;
-  }
+  shift_free_diagonals(equilibrium, shift, constrained, K);
   return damaged;
+}
+
+void assemble_basis_matrix(const Equilibrium& equilibrium, const PreconditionerBasis& basis,
+                           double shift, std::vector<double>& shell_sums, BlockSparseMatrix& K) {
+  auto view = equilibrium.view();
+  const std::size_t n = equilibrium.num_particles();
+  if (basis.kind == PreconditionerBasis::damaged) {
+    view.state = basis.bond_state.data();
+    shell_sums.resize(forces::kShellSumStride * forces::shell_sum_count(view));
+    forces::compute_shell_sums(view, basis.displacement.data(), shell_sums.data());
+    assemble_stiffness(view, basis.displacement.data(), shell_sums.data(),
+                       basis.constrained.data(), K, GeometricTerm::tension_only);
+  } else {
+    // The material stiffness of the intact lattice, whatever has broken since.
+    const std::vector<std::uint8_t> intact(view.row_begin[n], bonds::kIntact);
+    view.state = intact.data();
+    assemble_stiffness(view, nullptr, nullptr, basis.constrained.data(), K);
+  }
+  shift_free_diagonals(equilibrium, shift, basis.constrained, K);
+}
+
+bool AssembledBasis::assemble(Equilibrium& equilibrium, const std::vector<double>& u, double shift,
+                              BlockSparseMatrix& K) {
+  if (restored_) {
+    assemble_basis_matrix(equilibrium, basis_, shift, shell_sums_, K);
+    return damaged_ = basis_.kind == PreconditionerBasis::damaged;
+  }
+  damaged_ = assemble_preconditioner_matrix(equilibrium, u, shift, basis_.constrained, K);
+  basis_.kind = damaged_ ? PreconditionerBasis::damaged : PreconditionerBasis::intact;
+  basis_.displacement.clear();
+  basis_.bond_state.clear();
+  // A distributed run's basis is not stored (RefreshPolicy::every_step): no copies.
+  if (damaged_ && !equilibrium.collective()) {
+    const std::size_t n = equilibrium.num_particles();
+    const auto* state = equilibrium.view().state;
+    basis_.displacement.assign(u.begin(), u.begin() + static_cast<std::ptrdiff_t>(3 * n));
+    basis_.bond_state.assign(state, state + equilibrium.view().row_begin[n]);
+  }
+  return damaged_;
+}
+
+void AssembledBasis::built(const Equilibrium& equilibrium, bool ok) {
+  // A restored basis may differ from the current states (it can be of a step undone since, or of
+  // bonds broken later in the cascade that built it): the states are compared, not the revision.
+  revision_ = restored_ ? std::numeric_limits<std::uint64_t>::max()
+                        : equilibrium.bond_state_revision();
+  restored_ = false;
+  stale_ = !ok;
+}
+
+bool AssembledBasis::bonds_changed(const Equilibrium& equilibrium) const {
+  const auto revision = equilibrium.bond_state_revision();
+  if (equilibrium.collective() || revision == revision_) return revision != revision_;
+  const auto& view = equilibrium.view();
+  const std::size_t ends = view.row_begin[equilibrium.num_particles()];
+  if (basis_.kind == PreconditionerBasis::damaged)
+    return !std::equal(basis_.bond_state.begin(), basis_.bond_state.end(), view.state,
+                       view.state + ends);
+  return std::any_of(view.state, view.state + ends,
+                     [](std::uint8_t s) { return s != bonds::kIntact; });
+}
+
+void AssembledBasis::refresh(const Equilibrium& equilibrium, RefreshPolicy policy) {
+  if (policy == RefreshPolicy::every_step ? damaged_ || bonds_changed(equilibrium)
+                                          : !damaged_ && bonds_changed(equilibrium))
+    mark_stale();
+}
+
+void AssembledBasis::restore(PreconditionerBasis basis) {
+  basis_ = std::move(basis);
+  stale_ = true;
+  restored_ = basis_.kind != PreconditionerBasis::none;
+  damaged_ = basis_.kind == PreconditionerBasis::damaged;
+  revision_ = std::numeric_limits<std::uint64_t>::max();
 }
 
 }  // namespace lpm::solver

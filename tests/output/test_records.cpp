@@ -3,8 +3,9 @@
 // These tests fail when a member is added to a record but not to its list (the member count),
 // when a listed field is lost or mixed up on the way (every field carries a value of its own
 // through history.csv, a checkpoint and copy_run_state), and when the checkpoint layout drifts
-// from layout version 1 (dataset names, types and shapes, and a file written dataset by dataset
-// as version 1 describes it still reads back).
+// from layout version 2 (dataset names, types and shapes, and a file written dataset by dataset
+// as version 2 describes it still reads back; one of layout 1, without a preconditioner basis, is
+// refused).
 #include <doctest/doctest.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -23,6 +24,7 @@
 
 #include "../support/files.hpp"
 #include "lpm/app/simulation.hpp"
+#include "lpm/core/error.hpp"
 #include "lpm/output/checkpoint.hpp"
 #include "lpm/output/h5_archive.hpp"
 #include "lpm/output/history.hpp"
@@ -43,7 +45,7 @@ using FieldType = typename std::decay_t<F>::value_type;
 struct Filler {
   int next_int = 1;
   double next_double_index = 2;
-  std::size_t groups = 2, dofs = 9, rows = 3;
+  std::size_t groups = 2, dofs = 9, rows = 3, bond_ends = 6;
 
   double next_double() { return 1.0 / next_double_index++; }
 
@@ -70,6 +72,18 @@ struct Filler {
       } else if constexpr (std::is_same_v<T, std::vector<HistoryRow>>) {
         value.resize(rows);
         for (auto& row : value) fill(row);
+      } else if constexpr (std::is_same_v<T, lpm::solver::PreconditionerBasis>) {
+        // A damaged basis (every array in use): flags of their own, `bond_ends` bond states.
+        value.kind = lpm::solver::PreconditionerBasis::damaged;
+        value.constrained.clear();
+        value.displacement.clear();
+        value.bond_state.clear();
+        for (std::size_t k = 0; k < dofs; ++k) {
+          value.constrained.push_back(static_cast<std::uint8_t>(k % 3 == 1));
+          value.displacement.push_back(next_double());
+        }
+        for (std::size_t b = 0; b < bond_ends; ++b)
+          value.bond_state.push_back(static_cast<std::uint8_t>(b % 2));
       } else {
         static_assert(lpm::output::kUnhandledFieldType<T>);
       }
@@ -98,6 +112,11 @@ std::string differences(const Record& a, const Record& b) {
     } else if constexpr (std::is_same_v<T, std::vector<HistoryRow>>) {
       same = x.size() == y.size();
       for (std::size_t r = 0; same && r < x.size(); ++r) same = differences(x[r], y[r]).empty();
+    } else if constexpr (std::is_same_v<T, lpm::solver::PreconditionerBasis>) {
+      same = x.kind == y.kind && x.constrained == y.constrained && x.bond_state == y.bond_state &&
+             x.displacement.size() == y.displacement.size();
+      for (std::size_t k = 0; same && k < x.displacement.size(); ++k)
+        same = same_bits(x.displacement[k], y.displacement[k]);
     } else {
       same = x == y;
     }
@@ -113,9 +132,9 @@ std::vector<std::string> split(const std::string& line) {
   return cells;
 }
 
-// What layout version 1 stores (output/checkpoint.hpp): dataset -> type class, element size and
+// What layout version 2 stores (output/checkpoint.hpp): dataset -> type class, element size and
 // dataspace (S scalar, A 1-D array).
-const std::map<std::string, std::string>& layout_v1() {
+const std::map<std::string, std::string>& layout_v2() {
   static const std::map<std::string, std::string> layout = {
       {"kind", "string S"},
       {"layout_version", "int8 S"},
@@ -156,6 +175,10 @@ const std::map<std::string, std::string>& layout_v1() {
       {"history/relaxation_loss", "float8 A"},
       {"history/broken_by_group", "int8 A"},
       {"history/wall_seconds", "float8 A"},
+      {"preconditioner/kind", "int8 S"},
+      {"preconditioner/constrained", "uint1 A"},
+      {"preconditioner/displacement", "float8 A"},
+      {"preconditioner/bond_state", "uint1 A"},
       {"vtk/times", "float8 A"},
       {"vtk/files", "string S"},
   };
@@ -219,7 +242,7 @@ struct Forgetful {
 TEST_CASE("records: every member of HistoryRow and RunState is in its field list") {
   CHECK(lpm::output::aggregate_arity<HistoryRow>() == 13);
   CHECK(lpm::output::field_count<HistoryRow>() == lpm::output::aggregate_arity<HistoryRow>());
-  CHECK(lpm::output::aggregate_arity<RunState>() == 12);
+  CHECK(lpm::output::aggregate_arity<RunState>() == 13);
   CHECK(lpm::output::field_count<RunState>() == lpm::output::aggregate_arity<RunState>());
   // The count sees a forgotten member (the static_asserts next to the records use it).
   CHECK(lpm::output::aggregate_arity<Forgetful>() == 2);
@@ -322,7 +345,7 @@ TEST_CASE("records: every RunState and HistoryRow field round-trips a checkpoint
     CHECK(differences(c.state.history[r], s.history[r]) == "");
   CHECK(c.bond_state == bonds);
 
-  // The file has exactly the datasets of layout 1, of the same types and shapes.
+  // The file has exactly the datasets of layout 2, of the same types and shapes.
   std::vector<std::string> names;
   {
     const lpm::output::H5Reader reader(path);
@@ -330,26 +353,26 @@ TEST_CASE("records: every RunState and HistoryRow field round-trips a checkpoint
     CHECK(reader.get_f64("history/group_values").size() == 3 * 6 * filler.groups);
     CHECK(reader.get_i64("history/broken_by_group").size() == 3 * 4);
   }
-  CHECK(names.size() == layout_v1().size());
+  CHECK(names.size() == layout_v2().size());
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   REQUIRE(file >= 0);
   for (const auto& name : names) {
     INFO("dataset " << name);
-    CHECK(layout_v1().count(name) == 1);
-    if (layout_v1().count(name) == 1) CHECK(describe_dataset(file, name) == layout_v1().at(name));
+    CHECK(layout_v2().count(name) == 1);
+    if (layout_v2().count(name) == 1) CHECK(describe_dataset(file, name) == layout_v2().at(name));
   }
   H5Fclose(file);
 }
 
-TEST_CASE("records: a checkpoint written dataset by dataset as layout 1 describes still reads") {
-  // What lpm-dr wrote before the records were declared once (and writes now): per-field datasets.
-  const auto dir = lpm::test::scratch_dir("records", std::to_string(__LINE__));
-  const auto id = identity_for(2, 1);
-  const auto path = dir / "v1.h5";
+namespace {
+// A checkpoint written dataset by dataset as layout 2 describes it (`layout_version` as given;
+// without the preconditioner/ datasets if !with_basis), for 2 particles and 6 bond ends.
+void write_by_hand(const fs::path& path, const lpm::output::ModelIdentity& id,
+                   std::int64_t layout_version, bool with_basis) {
   {
     lpm::output::H5Writer out(path);
     out.put_string("kind", "lpm-dr run checkpoint");
-    out.put_scalar("layout_version", std::int64_t{1});
+    out.put_scalar("layout_version", layout_version);
     out.put_string("identity/version", id.version);
     out.put_string("identity/title", id.title);
     out.put_string("identity/config", id.config);
@@ -396,11 +419,47 @@ TEST_CASE("records: a checkpoint written dataset by dataset as layout 1 describe
     put_f("relaxation_loss", {-1e-9, -2e-9});
     put_i("broken_by_group", {1, 2, 3, 4, 5, 6, 7, 8});
     put_f("wall_seconds", {0.5, 0.75});
+    if (with_basis) {
+      out.put_scalar("preconditioner/kind", std::int64_t{2});
+      const std::vector<std::uint8_t> constrained{1, 1, 1, 0, 0, 0}, states{0, 0, 1, 1, 0, 0};
+      const std::vector<double> at{0.5, 1, 1.5, 2, 2.5, 3};
+      out.put("preconditioner/constrained", std::span<const std::uint8_t>(constrained));
+      out.put("preconditioner/displacement", std::span<const double>(at));
+      out.put("preconditioner/bond_state", std::span<const std::uint8_t>(states));
+    }
     out.put("vtk/times", std::span<const double>());
     out.put_string("vtk/files", "");
     out.commit();
   }
+}
+}  // namespace
+
+TEST_CASE("records: a layout 1 checkpoint (no preconditioner basis) is refused, saying why") {
+  const auto dir = lpm::test::scratch_dir("records", std::to_string(__LINE__));
+  const auto path = dir / "v1.h5";
+  write_by_hand(path, identity_for(2, 1), 1, /*with_basis=*/false);
+  std::string message;
+  try {
+    (void)lpm::output::read_checkpoint(path);
+  } catch (const lpm::InputError& e) {
+    message = e.what();
+  }
+  CHECK(message.find("layout version 1 is not supported (this lpm-dr reads 2") !=
+        std::string::npos);
+  CHECK(message.find("preconditioner basis") != std::string::npos);
+}
+
+TEST_CASE("records: a checkpoint written dataset by dataset as layout 2 describes still reads") {
+  // What lpm-dr wrote before the records were declared once (and writes now): per-field datasets.
+  const auto dir = lpm::test::scratch_dir("records", std::to_string(__LINE__));
+  const auto id = identity_for(2, 1);
+  const auto path = dir / "v2.h5";
+  write_by_hand(path, id, 2, /*with_basis=*/true);
   const auto c = lpm::output::read_checkpoint(path);
+  CHECK(c.state.preconditioner.kind == lpm::solver::PreconditionerBasis::damaged);
+  CHECK(c.state.preconditioner.constrained == std::vector<std::uint8_t>{1, 1, 1, 0, 0, 0});
+  CHECK(c.state.preconditioner.displacement == std::vector<double>{0.5, 1, 1.5, 2, 2.5, 3});
+  CHECK(c.state.preconditioner.bond_state == std::vector<std::uint8_t>{0, 0, 1, 1, 0, 0});
   const auto& s = c.state;
   CHECK(s.increment == 5);
   CHECK(s.lambda == 0.5);
@@ -445,7 +504,9 @@ TEST_CASE("records: copy_run_state copies every field but the history rows") {
   CHECK(differences(to, from) == "history");
   CHECK(to.history.size() == 1);
   lpm::app::copy_run_state(from, to, /*arrays=*/false);
-  CHECK(differences(to, from) == "displacement, displacement_before, history");
+  CHECK(differences(to, from) == "displacement, displacement_before, history, preconditioner");
+  CHECK(to.preconditioner.kind == lpm::solver::PreconditionerBasis::none);
+  CHECK(to.preconditioner.displacement.empty());
   CHECK(to.displacement.empty());
   CHECK(to.displacement_before.empty());
 }

@@ -61,7 +61,7 @@
 
 namespace lpm::output {
 
-inline constexpr std::int64_t kCheckpointLayoutVersion = 1;
+inline constexpr std::int64_t kCheckpointLayoutVersion = 2;
 
 /// Which model a checkpoint belongs to.
 struct ModelIdentity {

@@ -7,6 +7,7 @@
 
 #include "lpm/output/history.hpp"
 #include "lpm/output/record.hpp"
+#include "lpm/solver/preconditioner_basis.hpp"
 
 namespace lpm::output {
 
@@ -25,9 +26,15 @@ struct RunState {
   bool finished = false;   // stopped by the load-drop criterion
   std::vector<double> displacement, displacement_before;
   std::vector<HistoryRow> history;
+  // What the Newton methods' assembled preconditioner (factor or AMG) in use at the end of the
+  // last accepted step was built from: it is kept across steps, so a restarted run rebuilds it
+  // from this record (solver/preconditioner_basis.hpp). Taken at every accepted step; an undone
+  // step restores the one of its start with the rest of the state.
+  solver::PreconditionerBasis preconditioner;
 
   /// The one list of the fields (output/record.hpp): checkpoint datasets state/<name> (scalars and
-  /// per-DOF arrays) and <name>/ (the history rows, output::HistoryRow's list), the copies of
+  /// per-DOF arrays), <name>/ (the history rows, output::HistoryRow's list) and preconditioner/
+  /// (kind, constrained, displacement, bond_state), the copies of
   /// app::Simulation::begin_step/undo_step and of the last good state (app::CheckpointOutput).
   template <class F>
   static constexpr void for_each_field(F&& f) {
@@ -44,6 +51,7 @@ struct RunState {
     f(Field<S, std::vector<double>>{"displacement", &S::displacement});
     f(Field<S, std::vector<double>>{"displacement_before", &S::displacement_before});
     f(Field<S, std::vector<HistoryRow>>{"history", &S::history});
+    f(Field<S, solver::PreconditionerBasis>{"preconditioner", &S::preconditioner});
   }
 };
 static_assert(field_count<RunState>() == aggregate_arity<RunState>(),

@@ -5,7 +5,6 @@
 // rows and increments and set up anew on the factor's triggers. Only in builds with hypre (CMake
 // option LPM_WITH_HYPRE); make_solver refuses newton_amg otherwise.
 #include <cstdint>
-#include <limits>
 #include <memory>
 #include <vector>
 
@@ -29,10 +28,13 @@ class AmgPreconditioner final : public Preconditioner {
   /// Many CG iterations with a hierarchy of an earlier state: set up anew before the next step.
   void linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
                          const RelaxationSettings& settings) override;
-  /// Set up anew at the next solve if bonds broke since the last set-up or the lattice is damaged
-  /// (its matrix then depends on the state), so the hierarchy in use at the start of any step is
-  /// that of the step's starting state, as in a restarted run (bitwise restarts).
-  void refresh(const Equilibrium& equilibrium) override;
+  /// RefreshPolicy: set up anew at the next solve after the first breaks (kept), or whenever
+  /// bonds broke since the last set-up or the lattice is damaged (every_step: a distributed run).
+  void refresh(const Equilibrium& equilibrium, RefreshPolicy policy) override {
+    basis_.refresh(equilibrium, policy);
+  }
+  PreconditionerBasis basis() const override { return basis_.basis(); }
+  void restore_basis(PreconditionerBasis basis) override { basis_.restore(std::move(basis)); }
 
   /// Set-ups so far, and the statistics of the last one (levels, complexities, seconds).
   std::int64_t setups() const { return setups_; }
@@ -41,18 +43,11 @@ class AmgPreconditioner final : public Preconditioner {
  private:
   bool build(Equilibrium& equilibrium, const std::vector<double>& u,
              const RelaxationSettings& settings, RelaxationStats& stats, const MessageSink& note);
-  bool bonds_changed_since_setup(const Equilibrium& equilibrium) const {
-    return equilibrium.bond_state_revision() != built_revision_;
-  }
 
   std::unique_ptr<BoomerAmg> amg_;
   BlockSparseMatrix matrix_;
-  std::vector<std::uint8_t> constrained_;
-  bool stale_ = true;
-  bool damaged_ = false;  // some bond was broken at the last set-up
+  AssembledBasis basis_;  // what the hierarchy is of, and whether it is stale
   std::int64_t setups_ = 0;
-  // Equilibrium::bond_state_revision at the last set-up (none yet: no revision matches).
-  std::uint64_t built_revision_ = std::numeric_limits<std::uint64_t>::max();
 };
 #endif
 

@@ -1,10 +1,9 @@
 #pragma once
 // The factor preconditioner of newton_factor (docs/solvers.md): a sparse Cholesky factor of the
-// assembled stiffness (solver/stiffness.hpp, solver/sparse_factor.hpp) at the current bond states,
-// kept across rows and increments and refreshed when bonds have broken and CG needs many
-// iterations.
+// assembled stiffness (solver/stiffness.hpp, solver/sparse_factor.hpp) at the bond states and
+// displacement of its basis (solver/preconditioner_basis.hpp), kept across rows and increments and
+// refreshed when bonds have broken and CG needs many iterations.
 #include <cstdint>
-#include <limits>
 #include <memory>
 #include <vector>
 
@@ -25,10 +24,13 @@ class FactorPreconditioner final : public Preconditioner {
   /// Many CG iterations with a factor of an earlier state: refactor before the next step.
   void linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
                          const RelaxationSettings& settings) override;
-  /// Refactor at the next solve if bonds broke since the last factor or the lattice is damaged
-  /// (its factor depends on the state then), so the factor in use at the start of any step is
-  /// that of the step's starting state, as in a restarted run (bitwise restarts).
-  void refresh(const Equilibrium& equilibrium) override;
+  /// RefreshPolicy: refactor at the next solve after the first breaks (kept), or whenever bonds
+  /// broke since the last factor or the lattice is damaged (every_step).
+  void refresh(const Equilibrium& equilibrium, RefreshPolicy policy) override {
+    basis_.refresh(equilibrium, policy);
+  }
+  PreconditionerBasis basis() const override { return basis_.basis(); }
+  void restore_basis(PreconditionerBasis basis) override { basis_.restore(std::move(basis)); }
   const SparseCholesky* factor() const override { return factor_ ? factor_.get() : nullptr; }
 
  private:
@@ -36,17 +38,11 @@ class FactorPreconditioner final : public Preconditioner {
   bool build_factor(Equilibrium& equilibrium, const std::vector<double>& u,
                     const RelaxationSettings& settings, RelaxationStats& stats,
                     const MessageSink& on_message);
-  bool bonds_changed_since_factor(const Equilibrium& equilibrium) const {
-    return equilibrium.bond_state_revision() != factored_revision_;
-  }
 
   std::unique_ptr<SparseCholesky> factor_;
   BlockSparseMatrix factor_matrix_;
-  std::vector<std::uint8_t> constrained_;
-  bool factor_stale_ = true, factor_refused_ = false;
-  bool damaged_ = false;  // some bond was broken at the last factorisation
-  // Equilibrium::bond_state_revision at the last factorisation (none yet: no revision matches).
-  std::uint64_t factored_revision_ = std::numeric_limits<std::uint64_t>::max();
+  AssembledBasis basis_;  // what the factor is of, and whether it is stale
+  bool factor_refused_ = false;
 };
 
 }  // namespace lpm::solver

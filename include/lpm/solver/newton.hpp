@@ -24,7 +24,13 @@ class NewtonSolver final : public Solver {
                         const RelaxationSettings& settings,
                         const ProgressCallback& progress) override;
   bool extrapolates_after_breaks() const override { return false; }
-  void refresh_preconditioner() override { preconditioner_->refresh(equilibrium_); }
+  void refresh_preconditioner(RefreshPolicy policy) override {
+    preconditioner_->refresh(equilibrium_, policy);
+  }
+  PreconditionerBasis preconditioner_basis() const override { return preconditioner_->basis(); }
+  void restore_preconditioner(PreconditionerBasis basis) override {
+    preconditioner_->restore_basis(std::move(basis));
+  }
   const SparseCholesky* factor() const override { return preconditioner_->factor(); }
   const Equilibrium& equilibrium() const override { return equilibrium_; }
   Equilibrium& equilibrium() override { return equilibrium_; }

@@ -4,9 +4,11 @@
 // (newton_factor, solver/factor_preconditioner.hpp) or a BoomerAMG V-cycle of it (newton_amg,
 // solver/amg_preconditioner.hpp). The only difference of the methods.
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "lpm/solver/equilibrium.hpp"
+#include "lpm/solver/preconditioner_basis.hpp"
 #include "lpm/solver/settings.hpp"
 #include "lpm/solver/sparse_factor.hpp"
 
@@ -28,7 +30,13 @@ class Preconditioner {
   virtual void linear_solve_done(const Equilibrium& /*equilibrium*/, int /*cg_iterations*/,
                                  const RelaxationSettings& /*settings*/) {}
   /// At the start of a load step (Solver::refresh_preconditioner).
-  virtual void refresh(const Equilibrium& /*equilibrium*/) {}
+  virtual void refresh(const Equilibrium& /*equilibrium*/, RefreshPolicy /*policy*/) {}
+  /// What the preconditioner in use was built from (PreconditionerBasis::none if there is none or
+  /// it is stale, and always for the diagonal).
+  virtual PreconditionerBasis basis() const { return {}; }
+  /// A restarted run: the next build assembles the matrix of `basis` instead of the current
+  /// state's, as the uninterrupted run's preconditioner was (`none`: built from the state then).
+  virtual void restore_basis(PreconditionerBasis /*basis*/) {}
   virtual const SparseCholesky* factor() const { return nullptr; }
 };
 
@@ -41,6 +49,52 @@ class DiagonalPreconditioner final : public Preconditioner {
   }
   void apply(const Equilibrium& equilibrium, const std::vector<double>& r,
              std::vector<double>& z) override;
+};
+
+/// The basis of the assembled preconditioners (factor, AMG) and when it is rebuilt, shared by both:
+/// which state the matrix is assembled from, whether it is stale, and the restored basis of a
+/// restarted run. The matrix is a function of the basis alone (with the model and the settings),
+/// and so is the factor or hierarchy built from it: a restarted run that assembles from the
+/// checkpoint's basis repeats the uninterrupted run's arithmetic.
+class AssembledBasis {
+ public:
+  /// Whether the next Newton step must build the preconditioner.
+  bool stale() const { return stale_; }
+  /// Before a build: the matrix into `K` (assemble_preconditioner_matrix), from the restored basis
+  /// when one waits, else from the current state at `u`, which becomes the basis. Returns whether
+  /// the basis has broken bonds.
+  bool assemble(Equilibrium& equilibrium, const std::vector<double>& u, double shift,
+                BlockSparseMatrix& K);
+  /// After a build: usable (`ok`) or stale again.
+  void built(const Equilibrium& equilibrium, bool ok);
+  void mark_stale() {
+    stale_ = true;
+    restored_ = false;
+  }
+  /// Some bond state differs from the basis's (a single process compares the states; a
+  /// distributed run, whose basis is not stored, whether bonds changed since the build at all).
+  bool bonds_changed(const Equilibrium& equilibrium) const;
+  /// The basis has broken bonds (its matrix is the tangent at its displacement).
+  bool damaged() const { return damaged_; }
+  /// CG needed more than `limit` iterations with a preconditioner of an earlier state.
+  void linear_solve_done(const Equilibrium& equilibrium, int cg_iterations, int limit) {
+    if (cg_iterations > limit && (damaged_ || bonds_changed(equilibrium))) mark_stale();
+  }
+  void refresh(const Equilibrium& equilibrium, RefreshPolicy policy);
+  PreconditionerBasis basis() const {
+    return stale_ && !restored_ ? PreconditionerBasis{} : basis_;
+  }
+  void restore(PreconditionerBasis basis);
+
+ private:
+  PreconditionerBasis basis_;
+  bool stale_ = true;
+  bool restored_ = false;  // basis_ is a checkpoint's, to be assembled at the next build
+  bool damaged_ = false;
+  // Equilibrium::bond_state_revision at the last build (none yet, or restored: no revision
+  // matches, so the states are compared).
+  std::uint64_t revision_ = std::numeric_limits<std::uint64_t>::max();
+  std::vector<double> shell_sums_;  // of the basis displacement (not the equilibrium's own)
 };
 
 /// The matrix the assembled preconditioners (factor, AMG) stand for, at the current bond states,
@@ -56,5 +110,11 @@ class DiagonalPreconditioner final : public Preconditioner {
 bool assemble_preconditioner_matrix(Equilibrium& equilibrium, const std::vector<double>& u,
                                     double shift, std::vector<std::uint8_t>& constrained,
                                     BlockSparseMatrix& K);
+
+/// The same matrix from the parts of a stored basis (a single process): `state` replaces the
+/// view's bond states, `constrained` the equilibrium's, `u` (damaged) the displacement;
+/// `shell_sums` is scratch.
+void assemble_basis_matrix(const Equilibrium& equilibrium, const PreconditionerBasis& basis,
+                           double shift, std::vector<double>& shell_sums, BlockSparseMatrix& K);
 
 }  // namespace lpm::solver

@@ -14,6 +14,7 @@
 #include "lpm/forces/forces.hpp"
 #include "lpm/loading/boundary.hpp"
 #include "lpm/solver/equilibrium.hpp"
+#include "lpm/solver/preconditioner_basis.hpp"
 #include "lpm/solver/settings.hpp"
 #include "lpm/solver/sparse_factor.hpp"
 
@@ -30,9 +31,13 @@ class Solver {
   virtual RelaxationStats relax(std::vector<double>& displacement, double load_factor,
                                 const RelaxationSettings& settings,
                                 const ProgressCallback& progress = {}) = 0;
-  /// Called by the run driver at the start of every load step: a method that keeps a factor of
-  /// the stiffness refactors at its next solve if bonds broke since (bitwise restarts).
-  virtual void refresh_preconditioner() {}
+  /// Called by the run driver at the start of every load step: a method that keeps a factor (or
+  /// AMG hierarchy) of the stiffness marks it stale as `policy` says (RefreshPolicy).
+  virtual void refresh_preconditioner(RefreshPolicy /*policy*/ = RefreshPolicy::kept) {}
+  /// What the preconditioner in use was built from (a checkpoint stores it; `none` for methods
+  /// without an assembled preconditioner), and a restarted run's: its next build is of `basis`.
+  virtual PreconditionerBasis preconditioner_basis() const { return {}; }
+  virtual void restore_preconditioner(PreconditionerBasis /*basis*/) {}
   /// Whether the run driver's warm start extrapolates across a load step in which bonds broke.
   /// ADR: yes. Newton: no, it starts from the last equilibrium, where its first step is the
   /// linear predictor itself (docs/solvers.md, "Late rows").
