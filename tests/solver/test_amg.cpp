@@ -95,26 +95,37 @@ TEST_CASE("newton-amg reaches the equilibrium of adr and newton-factor on a crac
   }
 }
 
-TEST_CASE("newton-amg: a change of bond states makes the next step set up anew") {
-  const auto model = cracked_cross_ply();
+TEST_CASE("newton-amg: a damaged lattice keeps its hierarchy across steps (or, per step, not)") {
+  auto model = cracked_cross_ply();
   const auto solver = solver::make_solver(SolverMethod::newton_amg, model.view(), model.boundary);
   std::vector<double> u(3 * model.particles.size(), 0.0);
   solver::RelaxationSettings settings;
   settings.tolerance = 1e-9;
   CHECK(solver->relax(u, 1.0, settings).factorizations == 1);
-  // A damaged lattice: its matrix is the tangent of the state, so every step starts anew.
-  solver->refresh_preconditioner();
+  CHECK(solver->preconditioner_basis().kind == solver::PreconditionerBasis::damaged);
+  // Kept across the step start (RefreshPolicy::kept, a single process's run).
+  solver->refresh_preconditioner(solver::RefreshPolicy::kept);
+  CHECK(solver->relax(u, 1.0, settings).factorizations == 0);
+  // A distributed run's policy: a damaged lattice's matrix is the tangent of the state, so every
+  // step starts anew.
+  solver->refresh_preconditioner(solver::RefreshPolicy::every_step);
   CHECK(solver->relax(u, 1.0, settings).factorizations == 1);
   // Within a step the hierarchy is kept, also after bonds broke (the set-up policy measured in
   // docs/solvers.md, "newton-amg"), unless CG then needs many iterations.
   CHECK(solver->relax(u, 0.9, settings).factorizations == 0);
+  solver->set_frozen({});  // masses recomputed, bond states unchanged: nothing to rebuild
+  settings.amg.rebuild_after_breaks = true;
+  CHECK(solver->relax(u, 0.8, settings).factorizations == 0);
+  // A bond breaks: set up anew only with rebuild_after_breaks.
+  std::uint32_t b = 0;
+  while (model.bonds.state[b] != bonds::kIntact) ++b;
+  model.bonds.state[b] = model.bonds.state[model.bonds.mate(b)] = bonds::kBroken;
   solver->set_frozen({});
-  const auto after_break = solver->relax(u, 0.8, settings);
-  CHECK(after_break.factorizations == (settings.amg.rebuild_after_breaks ? 1 : 0));
-  settings.amg.rebuild_after_breaks = !settings.amg.rebuild_after_breaks;
-  solver->set_frozen({});
-  CHECK(solver->relax(u, 0.7, settings).factorizations ==
-        (settings.amg.rebuild_after_breaks ? 1 : 0));
+  settings.amg.rebuild_after_breaks = false;
+  CHECK(solver->relax(u, 0.8, settings).factorizations == 0);
+  settings.amg.rebuild_after_breaks = true;
+  CHECK(solver->relax(u, 0.7, settings).factorizations == 1);
+  CHECK(solver->relax(u, 0.7, settings).factorizations == 0);
 }
 
 TEST_CASE("newton-amg: an intact lattice keeps one hierarchy across steps") {

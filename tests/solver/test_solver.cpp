@@ -144,23 +144,52 @@ TEST_CASE("every method reaches the same equilibrium through the interface") {
   }
 }
 
-TEST_CASE("newton-factor: a change of bond states (set_frozen) makes the next step refactor") {
+TEST_CASE("newton-factor: the factor is kept across steps until the first bonds break") {
   if (!solver::sparse_factor_available()) return;
-  const auto model = pulled_block();
+  auto model = pulled_block();
   const auto solver =
       solver::make_solver(SolverMethod::newton_factor, model.view(), model.boundary);
   std::vector<double> u(3 * model.particles.size(), 0.0);
   solver::RelaxationSettings settings;
   settings.tolerance = 1e-9;
   CHECK(solver->relax(u, 1.0, settings).factorizations == 1);
-  // Same bond states, intact lattice: the step start keeps the factor.
-  solver->refresh_preconditioner();
+  CHECK(solver->preconditioner_basis().kind == solver::PreconditionerBasis::intact);
+  // Same bond states, intact lattice: the step start keeps the factor, under either policy.
+  solver->refresh_preconditioner(solver::RefreshPolicy::kept);
   CHECK(solver->relax(u, 1.0, settings).factorizations == 0);
-  // The run driver's notice after bonds broke: masses recomputed, the factor is of old states.
+  solver->refresh_preconditioner(solver::RefreshPolicy::every_step);
+  CHECK(solver->relax(u, 1.0, settings).factorizations == 0);
+  // Masses recomputed without a change of bond states: still the intact lattice's factor.
   solver->set_frozen({});
-  CHECK(solver->relax(u, 1.0, settings).factorizations == 0);  // kept within a step
-  solver->refresh_preconditioner();
-  CHECK(solver->relax(u, 1.0, settings).factorizations == 1);  // refactored at the next step
+  solver->refresh_preconditioner(solver::RefreshPolicy::kept);
+  CHECK(solver->relax(u, 1.0, settings).factorizations == 0);
+  // A bond breaks (the run driver's notice: masses recomputed): kept within the step, refactored
+  // at the next step start (the intact -> damaged transition), then kept across steps.
+  const std::uint32_t b = model.bonds.row_begin[1];
+  model.bonds.state[b] = model.bonds.state[model.bonds.mate(b)] = bonds::kBroken;
+  solver->set_frozen({});
+  CHECK(solver->relax(u, 1.0, settings).factorizations == 0);
+  solver->refresh_preconditioner(solver::RefreshPolicy::kept);
+  CHECK(solver->relax(u, 1.0, settings).factorizations == 1);
+  const auto basis = solver->preconditioner_basis();
+  CHECK(basis.kind == solver::PreconditionerBasis::damaged);
+  CHECK(basis.bond_state == model.bonds.state);
+  CHECK(basis.displacement.size() == u.size());
+  solver->refresh_preconditioner(solver::RefreshPolicy::kept);
+  CHECK(solver->relax(u, 0.9, settings).factorizations == 0);
+  // The per-step policy (a distributed run): a damaged lattice refactors at every step start.
+  solver->refresh_preconditioner(solver::RefreshPolicy::every_step);
+  CHECK(solver->relax(u, 0.9, settings).factorizations == 1);
+  // A restored basis is factored at the next step, even with nothing stale in this solver's
+  // eyes; a restored `none` refactors from the state then.
+  solver->restore_preconditioner(basis);
+  CHECK(solver->preconditioner_basis() == basis);
+  CHECK(solver->relax(u, 0.9, settings).factorizations == 1);
+  CHECK(solver->preconditioner_basis() == basis);
+  solver->restore_preconditioner({});
+  CHECK(solver->preconditioner_basis().kind == solver::PreconditionerBasis::none);
+  CHECK(solver->relax(u, 0.9, settings).factorizations == 1);
+  CHECK(solver->preconditioner_basis().displacement != basis.displacement);
 }
 
 TEST_CASE("the method names: one table for the parser, its message and the summary") {
