@@ -102,6 +102,7 @@ void SummaryFile::write(const Simulation& sim, const RunSummary& s) {
   j["rows"] = s.rows;
   j["wall_seconds"] = s.wall_seconds;
   j["total_iterations"] = s.total_iterations;
+  j["preconditioner_builds"] = s.preconditioner_builds;
   j["broken_bonds"] = s.broken_bonds;
   if (sim.loaded_group() >= 0) {
     static constexpr const char* axis[] = {"x", "y", "z"};

@@ -444,6 +444,7 @@ bool Simulation::relax_and_record(double lambda_target, const solver::Relaxation
       fail_step(msg.str());
     }
   }();
+  preconditioner_builds_ += stats.factorizations;
   if (stats.interrupted) return false;
   if (!stats.converged) {
     std::ostringstream msg;
@@ -624,6 +625,7 @@ RunSummary Simulation::summarize() const {
   summary.broken_bonds = state_.history.empty() ? 0 : state_.history.back().broken_bonds;
   summary.rows = static_cast<int>(state_.history.size());
   summary.wall_seconds = elapsed();
+  summary.preconditioner_builds = preconditioner_builds_;
   return summary;
 }
 

@@ -187,6 +187,10 @@ solver::PreconditionerBasis read_basis(const H5Reader& in, const std::string& gr
     throw InputError(where + ": " + group + "kind " + std::to_string(kind) +
                      " is not a preconditioner basis (0 none, 1 intact, 2 damaged)");
   basis.kind = static_cast<Basis::Kind>(kind);
+  basis.first_cg = in.scalar_i64(group + "first_cg");
+  basis.excess_cg = in.scalar_i64(group + "excess_cg");
+  if (basis.first_cg < -1 || basis.excess_cg < 0)
+    throw InputError(where + ": " + group + "first_cg or excess_cg is out of range");
   const bool built = basis.kind != Basis::none, damaged = basis.kind == Basis::damaged;
   basis.constrained = in.get_u8(group + "constrained", built ? dofs : 0);
   basis.displacement = in.get_f64(group + "displacement", damaged ? dofs : 0);
@@ -498,6 +502,8 @@ CheckpointStats write_checkpoint(const std::filesystem::path& path, const ModelI
         throw std::logic_error("a distributed checkpoint stores no preconditioner basis");
       const std::string group = std::string(field.name) + "/";
       out.put_scalar(group + "kind", static_cast<std::int64_t>(value.kind));
+      out.put_scalar(group + "first_cg", value.first_cg);
+      out.put_scalar(group + "excess_cg", value.excess_cg);
       out.put(group + "constrained", std::span<const std::uint8_t>(value.constrained));
       out.put(group + "displacement", std::span<const double>(value.displacement));
       out.put(group + "bond_state", std::span<const std::uint8_t>(value.bond_state));

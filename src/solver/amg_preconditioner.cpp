@@ -31,7 +31,8 @@ void AmgPreconditioner::apply(const Equilibrium& equilibrium, const std::vector<
 
 void AmgPreconditioner::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
                                           const RelaxationSettings& settings) {
-  basis_.linear_solve_done(equilibrium, cg_iterations, settings.amg.refresh_iterations);
+  basis_.linear_solve_done(equilibrium, cg_iterations, settings.amg.refresh_iterations,
+                           settings.amg.refresh_excess_iterations);
 }
 
 bool AmgPreconditioner::build(Equilibrium& equilibrium, const std::vector<double>& u,

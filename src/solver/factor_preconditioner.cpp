@@ -40,7 +40,8 @@ void FactorPreconditioner::apply(const Equilibrium& equilibrium, const std::vect
 
 void FactorPreconditioner::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
                                              const RelaxationSettings& settings) {
-  basis_.linear_solve_done(equilibrium, cg_iterations, settings.factor.refresh_iterations);
+  basis_.linear_solve_done(equilibrium, cg_iterations, settings.factor.refresh_iterations,
+                           settings.factor.refresh_excess_iterations);
 }
 
 bool FactorPreconditioner::build_factor(Equilibrium& equilibrium, const std::vector<double>& u,

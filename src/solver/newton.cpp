@@ -4,8 +4,9 @@
 // (docs/solvers.md). The factored matrix is the material stiffness at the reference geometry while
 // the lattice is intact, and the tangent of the state at the last refresh (geometric term of
 // tensile bonds only) once bonds have broken, with a small diagonal shift and identity rows for
-// prescribed and frozen DOFs. Refreshed at the start of every load step of a damaged lattice (so a
-// restarted run factors what an uninterrupted one does) and when CG needs many iterations. After a
+// prescribed and frozen DOFs. Kept across load steps and refreshed when CG needs many iterations
+// (a checkpoint stores what it was built from, so a restarted run factors what an uninterrupted
+// one did: solver/preconditioner_basis.hpp; distributed runs refresh at every step start). After a
 // bond breaks, the true stiffness differs from the factored one by a low-rank term; CG absorbs it
 // in a few extra iterations, so one factor serves many rows.
 #include "lpm/solver/newton.hpp"

@@ -106,7 +106,23 @@ bool AssembledBasis::assemble(Equilibrium& equilibrium, const std::vector<double
   return damaged_;
 }
 
+void AssembledBasis::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
+                                       int limit, std::int64_t excess_limit) {
+  if (basis_.first_cg < 0)
+    basis_.first_cg = cg_iterations;
+  else
+    basis_.excess_cg += std::max<std::int64_t>(0, cg_iterations - basis_.first_cg);
+  if ((cg_iterations > limit || basis_.excess_cg > excess_limit) &&
+      (damaged_ || bonds_changed(equilibrium)))
+    mark_stale();
+}
+
 void AssembledBasis::built(const Equilibrium& equilibrium, bool ok) {
+  // A restored basis carries the uninterrupted run's counts since its build.
+  if (!restored_) {
+    basis_.first_cg = -1;
+    basis_.excess_cg = 0;
+  }
   // A restored basis may differ from the current states (it can be of a step undone since, or of
   // bonds broken later in the cascade that built it): the states are compared, not the revision.
   revision_ = restored_ ? std::numeric_limits<std::uint64_t>::max()

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -195,8 +196,10 @@ void write(const fs::path& p, const std::string& text) {
 void check_identical(const fs::path& ref, const fs::path& resumed,
                      std::initializer_list<const char*> also_ignore = {}) {
   CHECK(strip_wall(slurp(ref / "history.csv")) == strip_wall(slurp(resumed / "history.csv")));
-  auto a = summary_without(ref / "summary.json", {"wall_seconds", "threads"});
-  auto b = summary_without(resumed / "summary.json", {"wall_seconds", "threads"});
+  // preconditioner_builds: a resumed run counts its own factorisations.
+  auto a = summary_without(ref / "summary.json", {"wall_seconds", "threads", "preconditioner_builds"});
+  auto b =
+      summary_without(resumed / "summary.json", {"wall_seconds", "threads", "preconditioner_builds"});
   for (const char* k : also_ignore) {
     a.erase(k);
     b.erase(k);
@@ -228,7 +231,11 @@ void check_same_snapshots(const fs::path& ref, const fs::path& resumed, int incr
 
 /// SIGTERM a run once bonds have broken, resume it, compare with an uninterrupted run.
 /// Returns the rows of the uninterrupted run's history above the default tolerance (1e-6).
-long sigterm_and_resume(int threads, const std::string& solver = "") {
+/// `at_stop` sees the checkpoint the signal left, `ref_summary` the uninterrupted run's summary.
+long sigterm_and_resume(
+    int threads, const std::string& solver = "",
+    const std::function<void(const lpm::output::Checkpoint&)>& at_stop = {},
+    const std::function<void(const nlohmann::json&, const fs::path&)>& ref_summary = {}) {
   const auto dir = scratch("sigterm" + std::to_string(threads) +
                            (solver.empty()                                          ? ""
                             : solver.find("newton-amg") != std::string::npos        ? "a"
@@ -246,6 +253,7 @@ long sigterm_and_resume(int threads, const std::string& solver = "") {
   const long final_broken = max_broken(ref / "history.csv");
   REQUIRE(final_broken > 0);
   const long loose_rows = rows_above(ref / "history.csv", 1e-6);
+  if (ref_summary) ref_summary(nlohmann::json::parse(slurp(ref / "summary.json")), ref);
 
   // Triggers, latest first: bonds have broken (so they break before and after the restart
   // point); if the run finished before the signal arrived, retry with an earlier trigger.
@@ -268,15 +276,16 @@ long sigterm_and_resume(int threads, const std::string& solver = "") {
   INFO(slurp(dir / "spawn_stderr.txt"));
   REQUIRE(code == 143);
   REQUIRE(fs::exists(cut / "checkpoint.h5"));
-  const auto at_stop = lpm::output::read_checkpoint(cut / "checkpoint.h5");
+  const auto stopped = lpm::output::read_checkpoint(cut / "checkpoint.h5");
   const auto summary_at_stop = nlohmann::json::parse(slurp(cut / "summary.json"));
   CHECK(summary_at_stop["completed"] == false);
   const long broken_at_stop =
-      at_stop.state.history.empty() ? 0 : at_stop.state.history.back().broken_bonds;
-  MESSAGE("threads " << threads << ": stopped at increment " << at_stop.state.increment
-                     << ", load factor " << at_stop.state.lambda << ", "
-                     << at_stop.state.history.size() << " rows, " << broken_at_stop << " of "
+      stopped.state.history.empty() ? 0 : stopped.state.history.back().broken_bonds;
+  MESSAGE("threads " << threads << ": stopped at increment " << stopped.state.increment
+                     << ", load factor " << stopped.state.lambda << ", "
+                     << stopped.state.history.size() << " rows, " << broken_at_stop << " of "
                      << final_broken << " bonds broken");
+  if (at_stop) at_stop(stopped);
 
   const auto resumed =
       run("--threads " + t + " --config " + quote(config) + " --output " + quote(cut.string()) +
@@ -381,6 +390,55 @@ TEST_CASE(
   // holds the state after an accepted step, at the full tolerance.
   CHECK(sigterm_and_resume(
             2, R"( "solver": {"method": "newton-factor", "cascade_tolerance": 1e-3},)") > 0);
+}
+
+TEST_CASE(
+    "restart: newton-factor keeps its factor across load steps (fewer factorisations than damaged "
+    "step starts), and a run stopped with a kept factor resumes bitwise identical") {
+  // The notched coupon breaks bonds in increments 4 and 5, in 13 (sub-)steps that start damaged.
+  // Refactoring at every such step start (the policy before the basis was stored) costs at least
+  // 1 + 13 factorisations; kept across steps, the intact lattice's factor, the one of the first
+  // damaged step start, and those of CG solves that needed many iterations.
+  const auto count = [](const nlohmann::json& summary, const fs::path& ref) {
+    std::ifstream in(ref / "history.csv");
+    const auto cells_of = [](const std::string& line) {
+      std::vector<std::string> cells;
+      std::stringstream row(line);
+      for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+      return cells;
+    };
+    std::string line;
+    std::getline(in, line);
+    const auto header = cells_of(line);
+    const auto column = [&](const char* name) {
+      return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) -
+                                      header.begin());
+    };
+    const auto broken = column("broken_bonds"), in_row = column("bonds_broken_in_row");
+    long damaged_steps = 0;  // rows that start a (sub-)step of a damaged lattice
+    while (std::getline(in, line)) {
+      const auto cells = cells_of(line);
+      if (std::stol(cells.at(in_row)) == 0 && std::stol(cells.at(broken)) > 0) ++damaged_steps;
+    }
+    const long builds = summary.at("preconditioner_builds").get<long>();
+    MESSAGE("factorisations " << builds << ", damaged step starts " << damaged_steps);
+    CHECK(damaged_steps >= 5);
+    CHECK(builds >= 2);  // the intact factor, then one of the damaged lattice
+    CHECK(builds < 1 + damaged_steps);
+  };
+  // A checkpoint after a damaged step holds the basis of a factor kept from an earlier state,
+  // not of the state it stores: the resumed run must factor that basis to repeat the arithmetic.
+  const auto kept = [](const lpm::output::Checkpoint& c) {
+    const auto& basis = c.state.preconditioner;
+    CHECK(basis.kind != lpm::solver::PreconditionerBasis::none);
+    if (basis.kind == lpm::solver::PreconditionerBasis::damaged) {
+      CHECK(basis.displacement.size() == c.state.displacement.size());
+      CHECK(basis.displacement != c.state.displacement);
+      CHECK(basis.bond_state.size() == c.bond_state.size());
+    }
+    MESSAGE("basis at the stop: kind " << int(basis.kind));
+  };
+  sigterm_and_resume(1, R"( "solver": {"method": "newton-factor"},)", kept, count);
 }
 
 #ifdef LPM_HAVE_HYPRE

@@ -5,6 +5,7 @@
 #include "lpm/output/checkpoint.hpp"
 
 #include <doctest/doctest.h>
+#include <hdf5.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -323,4 +324,85 @@ TEST_CASE(
   const auto broken_at_restart = a.state().history.back().broken_bonds;
   CHECK(broken_at_restart > 0);
   CHECK(r.history.back().broken_bonds > broken_at_restart);
+}
+
+TEST_CASE(
+    "checkpoint: a missing, tampered or inconsistent preconditioner basis is refused naming its "
+    "dataset") {
+  TempDir dir;
+  const auto text = notched_coupon();
+  const auto model = build(text);
+  const auto id = identity_of(model, text);
+  const std::size_t dofs = 3 * model.particles.size();
+  RunState s;
+  s.displacement.assign(dofs, 0.0);
+  s.displacement_before = s.displacement;
+  // A damaged basis: every array in use.
+  auto& basis = s.preconditioner;
+  basis.kind = lpm::solver::PreconditionerBasis::damaged;
+  basis.constrained.assign(dofs, 0);
+  basis.constrained[0] = 1;
+  basis.displacement.assign(dofs, 1e-3);
+  basis.bond_state = model.bonds.state;
+  basis.first_cg = 6;
+  basis.excess_cg = 31;
+  const auto path = dir.path / "checkpoint.h5";
+  auto write = [&](const RunState& state) {
+    lpm::output::write_checkpoint(path, id, state, 0, model.bonds.state, {});
+  };
+  write(s);
+  CHECK(lpm::output::read_checkpoint(path).state.preconditioner == basis);
+
+  // A dataset of the basis removed from the file.
+  for (const char* name : {"preconditioner/kind", "preconditioner/constrained",
+                           "preconditioner/displacement", "preconditioner/bond_state",
+                           "preconditioner/excess_cg"}) {
+    write(s);
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    REQUIRE(file >= 0);
+    REQUIRE(H5Ldelete(file, name, H5P_DEFAULT) >= 0);
+    H5Fclose(file);
+    const auto msg = error_of([&] { (void)lpm::output::read_checkpoint(path); });
+    INFO(msg);
+    CHECK(msg.find(std::string("dataset '") + name + "' is missing") != std::string::npos);
+  }
+
+  // A value of the basis changed behind the checksum's back.
+  write(s);
+  {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    REQUIRE(file >= 0);
+    const hid_t d = H5Dopen2(file, "preconditioner/displacement", H5P_DEFAULT);
+    REQUIRE(d >= 0);
+    std::vector<double> values(dofs, 2e-3);
+    REQUIRE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0);
+    H5Dclose(d);
+    H5Fclose(file);
+  }
+  auto msg = error_of([&] { (void)lpm::output::read_checkpoint(path); });
+  CHECK(msg.find("dataset 'preconditioner/displacement'") != std::string::npos);
+  CHECK(msg.find("corrupted") != std::string::npos);
+
+  // Consistent files of an inconsistent basis: arrays of other lengths than its kind has, flags
+  // and states that are not 0/1, an unknown kind.
+  auto bad = s;
+  bad.preconditioner.bond_state.pop_back();
+  write(bad);
+  msg = error_of([&] { (void)lpm::output::read_checkpoint(path); });
+  CHECK(msg.find("preconditioner/bond_state") != std::string::npos);
+  bad = s;
+  bad.preconditioner.kind = lpm::solver::PreconditionerBasis::intact;  // with a displacement
+  write(bad);
+  msg = error_of([&] { (void)lpm::output::read_checkpoint(path); });
+  CHECK(msg.find("preconditioner/displacement") != std::string::npos);
+  bad = s;
+  bad.preconditioner.constrained[1] = 2;
+  write(bad);
+  msg = error_of([&] { (void)lpm::output::read_checkpoint(path); });
+  CHECK(msg.find("preconditioner/constrained holds the invalid value 2") != std::string::npos);
+  bad = s;
+  bad.preconditioner.kind = static_cast<lpm::solver::PreconditionerBasis::Kind>(5);
+  write(bad);
+  msg = error_of([&] { (void)lpm::output::read_checkpoint(path); });
+  CHECK(msg.find("preconditioner/kind 5") != std::string::npos);
 }

@@ -75,6 +75,8 @@ struct Filler {
       } else if constexpr (std::is_same_v<T, lpm::solver::PreconditionerBasis>) {
         // A damaged basis (every array in use): flags of their own, `bond_ends` bond states.
         value.kind = lpm::solver::PreconditionerBasis::damaged;
+        value.first_cg = next_int++;
+        value.excess_cg = (std::int64_t{1} << 40) + next_int++;
         value.constrained.clear();
         value.displacement.clear();
         value.bond_state.clear();
@@ -113,7 +115,8 @@ std::string differences(const Record& a, const Record& b) {
       same = x.size() == y.size();
       for (std::size_t r = 0; same && r < x.size(); ++r) same = differences(x[r], y[r]).empty();
     } else if constexpr (std::is_same_v<T, lpm::solver::PreconditionerBasis>) {
-      same = x.kind == y.kind && x.constrained == y.constrained && x.bond_state == y.bond_state &&
+      same = x.kind == y.kind && x.first_cg == y.first_cg && x.excess_cg == y.excess_cg &&
+             x.constrained == y.constrained && x.bond_state == y.bond_state &&
              x.displacement.size() == y.displacement.size();
       for (std::size_t k = 0; same && k < x.displacement.size(); ++k)
         same = same_bits(x.displacement[k], y.displacement[k]);
@@ -176,6 +179,8 @@ const std::map<std::string, std::string>& layout_v2() {
       {"history/broken_by_group", "int8 A"},
       {"history/wall_seconds", "float8 A"},
       {"preconditioner/kind", "int8 S"},
+      {"preconditioner/first_cg", "int8 S"},
+      {"preconditioner/excess_cg", "int8 S"},
       {"preconditioner/constrained", "uint1 A"},
       {"preconditioner/displacement", "float8 A"},
       {"preconditioner/bond_state", "uint1 A"},
@@ -421,6 +426,8 @@ void write_by_hand(const fs::path& path, const lpm::output::ModelIdentity& id,
     put_f("wall_seconds", {0.5, 0.75});
     if (with_basis) {
       out.put_scalar("preconditioner/kind", std::int64_t{2});
+      out.put_scalar("preconditioner/first_cg", std::int64_t{7});
+      out.put_scalar("preconditioner/excess_cg", std::int64_t{123});
       const std::vector<std::uint8_t> constrained{1, 1, 1, 0, 0, 0}, states{0, 0, 1, 1, 0, 0};
       const std::vector<double> at{0.5, 1, 1.5, 2, 2.5, 3};
       out.put("preconditioner/constrained", std::span<const std::uint8_t>(constrained));
@@ -457,6 +464,8 @@ TEST_CASE("records: a checkpoint written dataset by dataset as layout 2 describe
   write_by_hand(path, id, 2, /*with_basis=*/true);
   const auto c = lpm::output::read_checkpoint(path);
   CHECK(c.state.preconditioner.kind == lpm::solver::PreconditionerBasis::damaged);
+  CHECK(c.state.preconditioner.first_cg == 7);
+  CHECK(c.state.preconditioner.excess_cg == 123);
   CHECK(c.state.preconditioner.constrained == std::vector<std::uint8_t>{1, 1, 1, 0, 0, 0});
   CHECK(c.state.preconditioner.displacement == std::vector<double>{0.5, 1, 1.5, 2, 2.5, 3});
   CHECK(c.state.preconditioner.bond_state == std::vector<std::uint8_t>{0, 0, 1, 1, 0, 0});

@@ -185,7 +185,13 @@ TEST_CASE("newton-factor: the factor is kept across steps until the first bonds 
   solver->restore_preconditioner(basis);
   CHECK(solver->preconditioner_basis() == basis);
   CHECK(solver->relax(u, 0.9, settings).factorizations == 1);
-  CHECK(solver->preconditioner_basis() == basis);
+  const auto rebuilt = solver->preconditioner_basis();
+  CHECK(rebuilt.displacement == basis.displacement);
+  CHECK(rebuilt.bond_state == basis.bond_state);
+  CHECK(rebuilt.constrained == basis.constrained);
+  // The restored counts of the refresh rule go on (CG solves since the basis was built).
+  CHECK(rebuilt.first_cg == basis.first_cg);
+  CHECK(rebuilt.excess_cg >= basis.excess_cg);
   solver->restore_preconditioner({});
   CHECK(solver->preconditioner_basis().kind == solver::PreconditionerBasis::none);
   CHECK(solver->relax(u, 0.9, settings).factorizations == 1);

@@ -49,6 +49,9 @@ struct RunSummary {
   double wall_seconds = 0;
   int rows = 0;
   int stopped_by_signal = 0;
+  // Factorisations (newton-factor) or AMG set-ups (newton-amg) of this process's run: a resumed
+  // run counts its own (not part of the run state, so not bitwise a restart's).
+  std::int64_t preconditioner_builds = 0;
 };
 
 /// The solver method a config value stands for: itself, or for `auto` the choice of
@@ -175,6 +178,7 @@ class Simulation {
   } local_totals_;
   std::int64_t pending_local_iterations_ = 0;
   std::int64_t tightened_rows_ = 0;  // cascade rows relaxed again to the full tolerance
+  std::int64_t preconditioner_builds_ = 0;  // RunSummary::preconditioner_builds
   RunState saved_state_;          // the state at the start of a step, without history rows (undo)
   std::size_t history_mark_ = 0;  // history rows at the start of the step
   // Detached fragments of the current step: frozen particles (empty without failure) and the

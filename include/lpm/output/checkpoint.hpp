@@ -14,7 +14,7 @@
 // output.*, solver.max_iterations), canonicalised (comments dropped, keys sorted, numbers in
 // round-trip form) — stored as text, so a refusal can name the edited keys — and its XXH64.
 //
-// Archive layout (output::H5Writer, every dataset checksummed; checkpoint layout version 1):
+// Archive layout (output::H5Writer, every dataset checksummed; checkpoint layout version 2):
 //   kind = "lpm-dr run checkpoint", layout_version
 //   identity/  version, title, config, scene_json, scene_hash, model_fingerprint,
 //              critical_hash, particles, bond_ends, increments, groups ('\n'-joined names)
@@ -26,8 +26,14 @@
 //   bonds/state
 //   history/   rows, then one array per output::HistoryRow::for_each_field entry (int64 or float64,
 //              rows × values per row: group_values 6·groups, broken_by_group 4)
+//   preconditioner/  kind (int64: 0 none, 1 intact, 2 damaged), first_cg, excess_cg (int64),
+//              constrained (uint8, 3·particles unless none), displacement (float64, 3·particles
+//              when damaged, else empty), bond_state (uint8, one per bond end when damaged):
+//              the basis of the Newton methods' factor or AMG hierarchy
+//              (solver/preconditioner_basis.hpp), which a restarted run rebuilds from. Layout 2
+//              added it; a layout 1 file is refused (it cannot resume the same arithmetic).
 //   vtk/       times, files: the .pvd entries written up to this state
-// Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 1):
+// Adding a field to either record adds a dataset (tests/output/test_records.cpp pins layout 2):
 // bump kCheckpointLayoutVersion with it, and refuse or convert the older layout in read_checkpoint.
 //
 // A distributed run (docs/distributed.md, "Checkpoints") writes the same layout into one file
@@ -36,7 +42,9 @@
 // bond end of the whole lattice in the single-process order (rows in global particle order, each
 // sorted by direction), each process writing its owned particles' slice; their checksums are
 // the XXH64 of the whole payload (output::xxh64_in_rank_order), so they do not depend on the
-// number of processes. The rest is every process's common values, written by process 0. Its
+// number of processes. The rest is every process's common values, written by process 0; its
+// preconditioner/ basis is always `none` (a distributed run refreshes its preconditioner at every
+// step start instead). Its
 // identity differs in one dataset: identity/model_fingerprint is partitioned_model_fingerprint
 // (a single process cannot form the other one's global arrays without the whole lattice, nor a
 // part the single-process one), named by identity/fingerprint_kind = "rows in global order";

@@ -76,10 +76,14 @@ class AssembledBasis {
   bool bonds_changed(const Equilibrium& equilibrium) const;
   /// The basis has broken bonds (its matrix is the tangent at its displacement).
   bool damaged() const { return damaged_; }
-  /// CG needed more than `limit` iterations with a preconditioner of an earlier state.
-  void linear_solve_done(const Equilibrium& equilibrium, int cg_iterations, int limit) {
-    if (cg_iterations > limit && (damaged_ || bonds_changed(equilibrium))) mark_stale();
-  }
+  /// After a CG solve with it: stale if the solve needed more than `limit` iterations, or if the
+  /// solves since the build needed more than `excess_limit` iterations in all beyond the first
+  /// solve's count (each solve's excess summed), with a preconditioner of an earlier state. The
+  /// second rule is what refreshes a preconditioner kept across steps that slowly goes out of
+  /// date (more cracks, a larger load): a rebuild costs as much as some hundreds of CG iterations.
+  /// Iteration counts, not seconds, so the decisions repeat in a restarted run.
+  void linear_solve_done(const Equilibrium& equilibrium, int cg_iterations, int limit,
+                         std::int64_t excess_limit);
   void refresh(const Equilibrium& equilibrium, RefreshPolicy policy);
   PreconditionerBasis basis() const {
     return stale_ && !restored_ ? PreconditionerBasis{} : basis_;

@@ -36,6 +36,9 @@ struct PreconditionerBasis {
   /// 3 per particle and one per bond end (bonds::kIntact / kBroken); empty unless `damaged`.
   std::vector<double> displacement;
   std::vector<std::uint8_t> bond_state;
+  /// The CG iterations of the first solve with it (-1: none yet) and the iterations beyond that
+  /// count summed over the solves since (the refresh rule, AssembledBasis::linear_solve_done).
+  std::int64_t first_cg = -1, excess_cg = 0;
 
   bool operator==(const PreconditionerBasis&) const = default;
 };

@@ -19,6 +19,11 @@ struct FactorSettings {
   /// A CG solve that needs more than this many iterations while bonds have broken since the factor
   /// was computed triggers a refactorisation before the next Newton step.
   int refresh_iterations = 40;
+  /// ... or when the CG solves since the factorisation needed more than this many iterations in
+  /// all beyond the first solve's count: a factor kept across load steps goes out of date slowly
+  /// (measured on the open-hole family, docs/solvers.md "When the factor is refreshed": a
+  /// refactorisation costs about as much as 400-700 CG iterations with the factor there).
+  std::int64_t refresh_excess_iterations = 400;
   /// Refuse to factor (and fall back to newton_pcg) when the factor would need more bytes.
   double memory_limit_bytes = 0;  // 0 = half of the available memory
   /// Diagonal shift of the factored matrix, relative to the largest spring constant.
@@ -33,6 +38,8 @@ struct AmgSettings {
   /// than the factor's: one V-cycle is a weaker preconditioner than a factor, and CG needs ~40
   /// iterations with a fresh hierarchy (docs/solvers.md, "newton-amg").
   int refresh_iterations = 80;
+  /// The factor's second rule (FactorSettings::refresh_excess_iterations) for the hierarchy.
+  std::int64_t refresh_excess_iterations = 200;
   /// Also set up anew before the first Newton step after any bond broke (the set-up is cheap).
   bool rebuild_after_breaks = false;
 };
