@@ -75,8 +75,8 @@ void assemble_basis_matrix(const Equilibrium& equilibrium, const PreconditionerB
     view.state = basis.bond_state.data();
     shell_sums.resize(forces::kShellSumStride * forces::shell_sum_count(view));
     forces::compute_shell_sums(view, basis.displacement.data(), shell_sums.data());
-    assemble_stiffness(view, basis.displacement.data(), shell_sums.data(),
-                       basis.constrained.data(), K, GeometricTerm::tension_only);
+    assemble_stiffness(view, basis.displacement.data(), shell_sums.data(), basis.constrained.data(),
+                       K, GeometricTerm::tension_only);
   } else {
     // The material stiffness of the intact lattice, whatever has broken since.
     const std::vector<std::uint8_t> intact(view.row_begin[n], bonds::kIntact);
@@ -106,8 +106,8 @@ bool AssembledBasis::assemble(Equilibrium& equilibrium, const std::vector<double
   return damaged_;
 }
 
-void AssembledBasis::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations,
-                                       int limit, std::int64_t excess_limit) {
+void AssembledBasis::linear_solve_done(const Equilibrium& equilibrium, int cg_iterations, int limit,
+                                       std::int64_t excess_limit) {
   if (basis_.first_cg < 0)
     basis_.first_cg = cg_iterations;
   else
@@ -125,8 +125,8 @@ void AssembledBasis::built(const Equilibrium& equilibrium, bool ok) {
   }
   // A restored basis may differ from the current states (it can be of a step undone since, or of
   // bonds broken later in the cascade that built it): the states are compared, not the revision.
-  revision_ = restored_ ? std::numeric_limits<std::uint64_t>::max()
-                        : equilibrium.bond_state_revision();
+  revision_ =
+      restored_ ? std::numeric_limits<std::uint64_t>::max() : equilibrium.bond_state_revision();
   restored_ = false;
   stale_ = !ok;
 }

@@ -197,9 +197,10 @@ void check_identical(const fs::path& ref, const fs::path& resumed,
                      std::initializer_list<const char*> also_ignore = {}) {
   CHECK(strip_wall(slurp(ref / "history.csv")) == strip_wall(slurp(resumed / "history.csv")));
   // preconditioner_builds: a resumed run counts its own factorisations.
-  auto a = summary_without(ref / "summary.json", {"wall_seconds", "threads", "preconditioner_builds"});
-  auto b =
-      summary_without(resumed / "summary.json", {"wall_seconds", "threads", "preconditioner_builds"});
+  auto a =
+      summary_without(ref / "summary.json", {"wall_seconds", "threads", "preconditioner_builds"});
+  auto b = summary_without(resumed / "summary.json",
+                           {"wall_seconds", "threads", "preconditioner_builds"});
   for (const char* k : also_ignore) {
     a.erase(k);
     b.erase(k);

@@ -354,9 +354,9 @@ TEST_CASE(
   CHECK(lpm::output::read_checkpoint(path).state.preconditioner == basis);
 
   // A dataset of the basis removed from the file.
-  for (const char* name : {"preconditioner/kind", "preconditioner/constrained",
-                           "preconditioner/displacement", "preconditioner/bond_state",
-                           "preconditioner/excess_cg"}) {
+  for (const char* name :
+       {"preconditioner/kind", "preconditioner/constrained", "preconditioner/displacement",
+        "preconditioner/bond_state", "preconditioner/excess_cg"}) {
     write(s);
     const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     REQUIRE(file >= 0);

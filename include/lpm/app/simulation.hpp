@@ -177,7 +177,7 @@ class Simulation {
     std::size_t largest_region = 0;
   } local_totals_;
   std::int64_t pending_local_iterations_ = 0;
-  std::int64_t tightened_rows_ = 0;  // cascade rows relaxed again to the full tolerance
+  std::int64_t tightened_rows_ = 0;         // cascade rows relaxed again to the full tolerance
   std::int64_t preconditioner_builds_ = 0;  // RunSummary::preconditioner_builds
   RunState saved_state_;          // the state at the start of a step, without history rows (undo)
   std::size_t history_mark_ = 0;  // history rows at the start of the step
