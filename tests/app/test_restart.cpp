@@ -236,7 +236,8 @@ void check_same_snapshots(const fs::path& ref, const fs::path& resumed, int incr
 long sigterm_and_resume(
     int threads, const std::string& solver = "",
     const std::function<void(const lpm::output::Checkpoint&)>& at_stop = {},
-    const std::function<void(const nlohmann::json&, const fs::path&)>& ref_summary = {}) {
+    const std::function<void(const nlohmann::json&, const fs::path&)>& ref_summary = {},
+    std::size_t stop_after_rows = 0) {
   const auto dir = scratch("sigterm" + std::to_string(threads) +
                            (solver.empty()                                          ? ""
                             : solver.find("newton-amg") != std::string::npos        ? "a"
@@ -258,11 +259,14 @@ long sigterm_and_resume(
 
   // Triggers, latest first: bonds have broken (so they break before and after the restart
   // point); if the run finished before the signal arrived, retry with an earlier trigger.
-  const std::vector<std::function<bool()>> triggers{
+  std::vector<std::function<bool()>> triggers{
       [&] { return max_broken(cut / "history.csv") > 0; },
       [&] { return history_rows(cut / "history.csv") >= 3; },
       [&] { return fs::exists(cut / "checkpoint.h5"); },
   };
+  if (stop_after_rows > 0)
+    triggers.insert(triggers.begin(),
+                    [&] { return history_rows(cut / "history.csv") >= stop_after_rows; });
   int code = -1;
   for (const auto& trigger : triggers) {
     fs::remove_all(cut);
@@ -432,6 +436,8 @@ TEST_CASE(
   const auto kept = [](const lpm::output::Checkpoint& c) {
     const auto& basis = c.state.preconditioner;
     CHECK(basis.kind != lpm::solver::PreconditionerBasis::none);
+    // Stopped in increment 5 (the usual case): its steps start damaged and keep a factor.
+    if (c.state.increment == 5) CHECK(basis.kind == lpm::solver::PreconditionerBasis::damaged);
     if (basis.kind == lpm::solver::PreconditionerBasis::damaged) {
       CHECK(basis.displacement.size() == c.state.displacement.size());
       CHECK(basis.displacement != c.state.displacement);
@@ -439,7 +445,9 @@ TEST_CASE(
     }
     MESSAGE("basis at the stop: kind " << int(basis.kind));
   };
-  sigterm_and_resume(1, R"( "solver": {"method": "newton-factor"},)", kept, count);
+  // Stopped once increment 4 (12 rows) is done: in increment 5, whose steps keep the factor of
+  // the first damaged step start (in increment 4).
+  sigterm_and_resume(1, R"( "solver": {"method": "newton-factor"},)", kept, count, 12);
 }
 
 #ifdef LPM_HAVE_HYPRE
