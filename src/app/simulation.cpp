@@ -468,7 +468,12 @@ bool Simulation::relax_and_record(double lambda_target, const solver::Relaxation
   }
   const double residual = stats.residual / stats.reference;
   record_row(measure(state_.increment, lambda_target, iterations, residual, broken_now));
-  for (auto* observer : observers_) observer->row_recorded(*this, kind);
+  for (auto* observer : observers_) {
+    if (replace_last)
+      observer->row_replaced(*this);
+    else
+      observer->row_recorded(*this, kind);
+  }
   progress_line(lambda_target, stats.iterations, residual, true);
   return true;
 }

@@ -109,6 +109,9 @@ struct RowKeeper : lpm::app::RunObserver {
   void row_recorded(const lpm::app::Simulation& sim, lpm::app::RowKind) override {
     rows.push_back(sim.history().back());
   }
+  void row_replaced(const lpm::app::Simulation& sim) override {
+    rows.back() = sim.history().back();
+  }
   void cut_back(const lpm::app::Simulation& sim) override { rows.resize(sim.history().size()); }
   std::string csv() const {
     std::string text = lpm::output::history_header(group_names);

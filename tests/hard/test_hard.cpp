@@ -537,7 +537,14 @@ TEST_CASE(
   // The bar is broken through (no load left) and the run completed.
   const double peak = *std::max_element(h.at("right_fx").begin(), h.at("right_fx").end());
   CHECK(std::abs(h.at("right_fx").back()) < 1e-6 * peak);
-  for (double res : h.at("residual")) CHECK(res <= 1e-6);
+  // Rows inside the cascade are relaxed to the cascade tolerance (100 × 1e-6); every step ends at
+  // 1e-6 (the history's last row may be the post-separation stop).
+  const auto& residual = h.at("residual");
+  const auto& load = h.at("load_factor");
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    CHECK(residual[i] <= 1e-4);
+    if (i + 1 < residual.size() && load[i + 1] != load[i]) CHECK(residual[i] <= 1e-6);
+  }
   const auto summary = json::parse(slurp(dir / "run" / "summary.json"));
   check_finite(summary, "summary.json");
   CHECK(summary["completed"] == true);
@@ -592,7 +599,14 @@ TEST_CASE("hard 6: avalanche, a uniform bar whose bonds all reach the threshold 
   const double peak = *std::max_element(h.at("right_fx").begin(), h.at("right_fx").end());
   CHECK(std::abs(h.at("right_fx")[last]) < 1e-3 * peak);
   CHECK(std::abs(h.at("right_fx").back()) < 1e-3 * peak);
-  for (double res : h.at("residual")) CHECK(res <= 1e-6);
+  // Rows inside the cascade are relaxed to the cascade tolerance (100 × 1e-6); every step ends at
+  // 1e-6 (the history's last row may be the post-separation stop).
+  const auto& residual = h.at("residual");
+  const auto& load = h.at("load_factor");
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    CHECK(residual[i] <= 1e-4);
+    if (i + 1 < residual.size() && load[i + 1] != load[i]) CHECK(residual[i] <= 1e-6);
+  }
   // The section breaks at the critical stretch: nominal strain at the peak ≈ 1 %.
   const double strain = 0.22 * cascade_load / 11;
   CHECK(strain > 0.009);
@@ -629,7 +643,14 @@ TEST_CASE(
   MESSAGE("first break at row " << first << ", load factor " << h.at("load_factor")[first]
                                 << "; bonds broken in all " << broken.back() << " (fibre "
                                 << h.at("broken_fibre").back() << ")");
-  for (double res : h.at("residual")) CHECK(res <= 1e-6);
+  // Rows inside the cascade are relaxed to the cascade tolerance (100 × 1e-6); every step ends at
+  // 1e-6 (the history's last row may be the post-separation stop).
+  const auto& residual = h.at("residual");
+  const auto& load = h.at("load_factor");
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    CHECK(residual[i] <= 1e-4);
+    if (i + 1 < residual.size() && load[i + 1] != load[i]) CHECK(residual[i] <= 1e-6);
+  }
   // After the break the support carries nothing: the force acts on the frozen fragment only.
   for (std::size_t i = first; i < broken.size(); ++i) CHECK(std::abs(h.at("left_fx")[i]) < 1e-4);
   // One section breaks (2 × 2 axial bonds and the 8 diagonals of its crack face); the frozen

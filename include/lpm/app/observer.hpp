@@ -27,6 +27,10 @@ class RunObserver {
   /// A history row was appended (rows of a step that is later cut back are reported too; the
   /// cut back removes them from the history again).
   virtual void row_recorded(const Simulation&, RowKind) {}
+  /// The last history row was replaced: a cascade's last row, relaxed to the cascade tolerance, was
+  /// relaxed again to the full tolerance (the same bonds broken; docs/solvers.md, "Cascade
+  /// tolerance"). An observer that keeps rows replaces its copy of the last one.
+  virtual void row_replaced(const Simulation&) {}
   /// A step was undone (a cascade ran away, or it overshot the onset of breaking) and is retried
   /// with half the step: the state and history are those before it again.
   virtual void cut_back(const Simulation&) {}
