@@ -513,9 +513,12 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
   auto& u = state_.displacement;
   // The step overshot the onset of breaking: bisect so that bonds start to break at (close to)
   // the load where they reach their critical stretch.
-  if (allow_cut && failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) >
-                       1.0 + failure.overshoot)
-    return Outcome::cut_back;
+  // The most critical bond's ratio at the current state: once here, then after each relaxation.
+  auto most_critical = [&] {
+    return failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_);
+  };
+  double ratio = most_critical();
+  if (allow_cut && ratio > 1.0 + failure.overshoot) return Outcome::cut_back;
   // Rows inside a cascade are relaxed to solver.cascade_tolerance; the cascade ends only where
   // a relaxation to the full tolerance finds nothing more to break (docs/solvers.md, "Cascade
   // tolerance"). The step's first row and its last are at the full tolerance.
@@ -524,12 +527,13 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
   bool last_row_loose = false;
   int rebalances = 0;
   while (true) {
-    if (failure::max_ratio(breaker_, view, u.data(), critical_in_use(), shared_) < 1.0) {
+    if (ratio < 1.0) {
       if (!last_row_loose) break;
       last_row_loose = false;
       ++tightened_rows_;
       if (!relax_and_record(lambda_target, settings, 0, RowKind::failure, true))
         return Outcome::interrupted;
+      ratio = most_critical();
       continue;
     }
     // Too many re-equilibrations in one step: retry with a smaller step.
@@ -558,6 +562,7 @@ Simulation::Outcome Simulation::break_cascade(double lambda_target,
     ++rebalances;
     // Post-peak stop inside a cascade: the specimen has lost the given fraction of its peak.
     if (below_stop_fraction(peak_since(history_mark_))) break;
+    ratio = most_critical();
   }
   return Outcome::accepted;
 }

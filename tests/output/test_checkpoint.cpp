@@ -186,6 +186,16 @@ TEST_CASE(
   CHECK_THROWS_AS(lpm::output::model_defining_json("{ nope", "c.json"), lpm::InputError);
 }
 
+namespace {
+// The state of a model before its first step: zero displacements, no history.
+RunState unloaded_state(const lpm::app::Model& model) {
+  RunState s;
+  s.displacement.assign(3 * model.particles.size(), 0.0);
+  s.displacement_before = s.displacement;
+  return s;
+}
+}  // namespace
+
 TEST_CASE(
     "checkpoint: a foreign scene, an edited model or another version is refused with a message "
     "saying which") {
@@ -193,9 +203,7 @@ TEST_CASE(
   const auto text = notched_coupon();
   const auto model = build(text);
   const auto id = identity_of(model, text);
-  RunState s;
-  s.displacement.assign(3 * model.particles.size(), 0.0);
-  s.displacement_before = s.displacement;
+  RunState s = unloaded_state(model);
   const auto path = dir.path / "checkpoint.h5";
   lpm::output::write_checkpoint(path, id, s, 0, model.bonds.state, {});
   const auto c = lpm::output::read_checkpoint(path);
@@ -334,9 +342,7 @@ TEST_CASE(
   const auto model = build(text);
   const auto id = identity_of(model, text);
   const std::size_t dofs = 3 * model.particles.size();
-  RunState s;
-  s.displacement.assign(dofs, 0.0);
-  s.displacement_before = s.displacement;
+  RunState s = unloaded_state(model);
   // A damaged basis: every array in use.
   auto& basis = s.preconditioner;
   basis.kind = lpm::solver::PreconditionerBasis::damaged;
